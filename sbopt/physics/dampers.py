@@ -1,0 +1,202 @@
+"""Stockbridge damper models as exact dynamic stiffnesses at the clamp.
+
+Each damper acts on the conductor through the clamp degrees of freedom ``(W, theta)`` = clamp
+displacement (m) and conductor slope (rad) at the clamp position.  ``clamp_stiffness`` gives the
+2x2 complex dynamic stiffness ``D(omega)`` (N/m, N, N m) with the damper's internal degrees of
+freedom condensed out, so the force the conductor exerts on the damper is ``D @ [W, theta]``.
+
+- :class:`LumpedDamper`: thesis Chapter 3, clamp mass + suspended mass on a spring + dashpot.
+- :class:`DoubleBeamDamper`: thesis Chapter 4 with the corrected clamp conditions of the physics
+  notes (section 2): two cantilevered messenger arms from a rigid clamp of height h, each with a
+  counterweight (mass, rotary inertia) at its tip; messenger loss factor ``eta_m`` as complex
+  messenger stiffness ``EmIm (1 + i eta_m)`` (section 4).
+
+``arm_sign`` conventions: ``+1`` means the inboard arm points towards +x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbopt.physics.beam import clamped_clamped_count, segment_field, segment_stiffness, wavenumbers
+
+__all__ = ["DamperArm", "DoubleBeamDamper", "LumpedDamper", "Damper"]
+
+
+def _inv2(a):
+    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
+    out = np.empty_like(a)
+    out[..., 0, 0] = a[..., 1, 1] / det
+    out[..., 1, 1] = a[..., 0, 0] / det
+    out[..., 0, 1] = -a[..., 0, 1] / det
+    out[..., 1, 0] = -a[..., 1, 0] / det
+    return out
+
+
+def _negative_count_sym2(a):
+    """Number of negative eigenvalues of real symmetric 2x2 matrices ``(..., 2, 2)``."""
+    a = np.real(a)
+    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] ** 2
+    tr = a[..., 0, 0] + a[..., 1, 1]
+    return np.where(det < 0, 1, np.where(tr < 0, 2, 0)).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class DamperArm:
+    """One messenger arm with its counterweight at the tip.
+
+    mass_kg: counterweight mass, kg. rotary_inertia_kg_m2: counterweight rotary inertia about
+    the messenger tip, kg m^2. messenger_length_m: free messenger length from clamp to tip, m.
+    messenger_bending_stiffness_n_m2: EmIm, N m^2. messenger_mass_per_length_kg_m: kg/m.
+    """
+
+    mass_kg: float
+    rotary_inertia_kg_m2: float
+    messenger_length_m: float
+    messenger_bending_stiffness_n_m2: float
+    messenger_mass_per_length_kg_m: float
+
+    @property
+    def total_mass_kg(self) -> float:
+        return self.mass_kg + self.messenger_mass_per_length_kg_m * self.messenger_length_m
+
+    def _element(self, omega, loss_factor):
+        ei = self.messenger_bending_stiffness_n_m2 * (1.0 + 1j * loss_factor)
+        al, be = wavenumbers(omega, 0.0, ei, self.messenger_mass_per_length_kg_m)
+        k = segment_stiffness(self.messenger_length_m, al, be, ei)
+        k[..., 2, 2] -= omega**2 * self.mass_kg
+        k[..., 3, 3] -= omega**2 * self.rotary_inertia_kg_m2
+        return k, al, be
+
+    def root_stiffness(self, omega, loss_factor):
+        """Condensed 2x2 stiffness at the arm root in its own frame, and the tip map."""
+        k, _, _ = self._element(omega, loss_factor)
+        ktt_inv = _inv2(k[..., 2:, 2:])
+        tip_map = -ktt_inv @ k[..., 2:, :2]  # tip dofs = tip_map @ root dofs
+        return k[..., :2, :2] + k[..., :2, 2:] @ tip_map, tip_map
+
+    def internal_count(self, omega):
+        """Natural frequencies below omega of the arm with its root clamped (undamped)."""
+        k, al, be = self._element(omega, 0.0)
+        return clamped_clamped_count(self.messenger_length_m, al, be) + _negative_count_sym2(
+            k[..., 2:, 2:]
+        )
+
+    def shape(self, omega, root_dofs, xm, loss_factor=0.0):
+        """Absolute messenger displacement u(xm) (m) for root dofs ``(..., 2)`` in the arm frame."""
+        _, tip_map = self.root_stiffness(omega, loss_factor)
+        ei = self.messenger_bending_stiffness_n_m2 * (1.0 + 1j * loss_factor)
+        al, be = wavenumbers(omega, 0.0, ei, self.messenger_mass_per_length_kg_m)
+        root_dofs = np.asarray(root_dofs, dtype=complex)
+        tip = np.einsum("...ij,...j->...i", tip_map, root_dofs)
+        d = np.concatenate([root_dofs, tip], axis=-1)
+        return segment_field(self.messenger_length_m, al, be, d, xm)[0]
+
+
+@dataclass(frozen=True)
+class DoubleBeamDamper:
+    """Thesis Chapter 4 damper: rigid clamp of height h and two cantilevered messenger arms.
+
+    position_m: clamp position from the span end at x = 0, m. clamp_height_m: h, m.
+    inboard / outboard: the arms pointing towards mid-span / the nearer span end.
+    clamp_mass_kg: Mc, kg (thesis: massless). clamp_rotary_inertia_kg_m2: Jc, kg m^2.
+    messenger_loss_factor: eta_m of the messenger's complex stiffness (dimensionless), assumed
+    (calibrate it from a damper test; the thesis's Chapter 4 forced model has none).
+    """
+
+    position_m: float
+    clamp_height_m: float
+    inboard: DamperArm
+    outboard: DamperArm
+    clamp_mass_kg: float = 0.0
+    clamp_rotary_inertia_kg_m2: float = 0.0
+    messenger_loss_factor: float = 0.1
+    model = "double-beam"
+
+    @property
+    def suspended_mass_kg(self) -> float:
+        """Md = m1 + m2 + mm (L1 + L2), kg."""
+        return self.inboard.total_mass_kg + self.outboard.total_mass_kg
+
+    def arms(self, inboard_sign: int):
+        """``((arm, direction), ...)`` with direction +1 for an arm pointing towards +x."""
+        return ((self.inboard, inboard_sign), (self.outboard, -inboard_sign))
+
+    def clamp_stiffness(self, omega, inboard_sign: int, undamped: bool = False):
+        """2x2 dynamic stiffness at ``(W, theta)``, shape ``omega.shape + (2, 2)``."""
+        omega = np.asarray(omega, dtype=float)
+        eta = 0.0 if undamped else self.messenger_loss_factor
+        d = np.zeros(omega.shape + (2, 2), dtype=complex)
+        for arm, sgn in self.arms(inboard_sign):
+            dr, _ = arm.root_stiffness(omega, eta)
+            d[..., 0, 0] += dr[..., 0, 0]
+            d[..., 0, 1] += sgn * dr[..., 0, 1]
+            d[..., 1, 0] += sgn * dr[..., 1, 0]
+            d[..., 1, 1] += dr[..., 1, 1]
+        w2 = omega**2
+        d[..., 0, 0] -= w2 * self.clamp_mass_kg
+        d[..., 1, 1] -= w2 * (
+            self.clamp_height_m**2 * self.suspended_mass_kg + self.clamp_rotary_inertia_kg_m2
+        )
+        return d
+
+    def internal_count(self, omega, inboard_sign: int = 1):
+        """Natural frequencies below omega with the clamp held fixed (undamped)."""
+        return self.inboard.internal_count(omega) + self.outboard.internal_count(omega)
+
+    def arm_tips(self, omega, clamp_dofs, inboard_sign: int, undamped: bool = False):
+        """Counterweight motion per arm: dict name -> ``(..., 2)`` absolute (u, u') at the tip.
+
+        clamp_dofs: ``(..., 2)`` complex (W m, theta rad). u' is in the arm's outward frame.
+        """
+        omega = np.asarray(omega, dtype=float)
+        eta = 0.0 if undamped else self.messenger_loss_factor
+        out = {}
+        for name, (arm, sgn) in zip(("inboard", "outboard"), self.arms(inboard_sign)):
+            _, tip_map = arm.root_stiffness(omega, eta)
+            root = np.stack([clamp_dofs[..., 0], sgn * clamp_dofs[..., 1]], axis=-1)
+            out[name] = np.einsum("...ij,...j->...i", tip_map, root)
+        return out
+
+
+@dataclass(frozen=True)
+class LumpedDamper:
+    """Thesis Chapter 3 damper: clamp mass on the conductor, suspended mass on a spring.
+
+    position_m: m from the span end at x = 0. clamp_mass_kg: Mc, kg. suspended_mass_kg: Md, kg.
+    stiffness_n_per_m: k, N/m. damping_n_s_per_m: viscous c, N s/m.
+    """
+
+    position_m: float
+    clamp_mass_kg: float
+    suspended_mass_kg: float
+    stiffness_n_per_m: float
+    damping_n_s_per_m: float = 0.0
+    model = "lumped"
+
+    def _kappa(self, omega, undamped):
+        c = 0.0 if undamped else self.damping_n_s_per_m
+        return self.stiffness_n_per_m + 1j * omega * c
+
+    def clamp_stiffness(self, omega, inboard_sign: int = 1, undamped: bool = False):
+        omega = np.asarray(omega, dtype=float)
+        kap = self._kappa(omega, undamped)
+        w2 = omega**2
+        d = np.zeros(omega.shape + (2, 2), dtype=complex)
+        d[..., 0, 0] = kap - w2 * self.clamp_mass_kg - kap**2 / (kap - w2 * self.suspended_mass_kg)
+        return d
+
+    def internal_count(self, omega, inboard_sign: int = 1):
+        omega = np.asarray(omega, dtype=float)
+        return (omega**2 * self.suspended_mass_kg > self.stiffness_n_per_m).astype(np.int64)
+
+    def suspended_displacement(self, omega, clamp_dofs, undamped: bool = False):
+        """Suspended-mass displacement (m) for clamp dofs ``(..., 2)``."""
+        omega = np.asarray(omega, dtype=float)
+        kap = self._kappa(omega, undamped)
+        return kap * clamp_dofs[..., 0] / (kap - omega**2 * self.suspended_mass_kg)
+
+
+Damper = DoubleBeamDamper | LumpedDamper

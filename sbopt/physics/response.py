@@ -1,0 +1,254 @@
+"""Forced harmonic response of a span, exact: the boundary-value problem solved per frequency.
+
+A point force is a shear jump at its node; the global dynamic stiffness system is solved at every
+forcing frequency at once (vectorised). With an amplitude-dependent self-damping law (thesis
+Eq 2.8) the response is a fixed point in the damping ratio, iterated per frequency until it
+converges; the iteration count and convergence flag are part of the result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbopt.physics.beam import segment_envelope, segment_field, segment_stiffness, wavenumbers
+from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
+from sbopt.physics.damping import DampingLaw
+from sbopt.physics.modes import field_at
+from sbopt.physics.span import Layout, Span, global_stiffness, layout
+from sbopt.physics import strain as _strain
+
+__all__ = ["PointForce", "HarmonicResponse", "harmonic_response", "NonConvergenceError"]
+
+TWO_PI = 2.0 * np.pi
+
+
+class NonConvergenceError(RuntimeError):
+    """The amplitude-dependent damping fixed point did not converge."""
+
+
+@dataclass(frozen=True)
+class PointForce:
+    """A harmonic point force ``F exp(i omega t)``: position_m (m from x = 0), amplitude_n (N,
+    complex for a phase)."""
+
+    position_m: float
+    amplitude_n: complex = 1.0
+
+
+def _solve(span, lay, omega, eta, forces):
+    k = global_stiffness(span, lay, omega, loss_factor=eta)
+    f = np.zeros(omega.shape + (lay.n_dofs,), dtype=complex)
+    for force in forces:
+        f[..., 2 * lay.node_of(force.position_m)] += force.amplitude_n
+    return np.linalg.solve(k, f[..., None])[..., 0]
+
+
+def _conductor_wavenumbers(span, omega, eta):
+    c = span.conductor
+    t = span.tension_n * (1.0 + 1j * eta)
+    ei = c.bending_stiffness_n_m2 * (1.0 + 1j * eta)
+    al, be = wavenumbers(omega, t, ei, c.mass_per_length_kg_m)
+    return al, be, ei
+
+
+def _antinode(span, lay, omega, eta, nodal):
+    al, be, _ = _conductor_wavenumbers(span, omega, eta)
+    env = np.zeros(omega.shape)
+    for s, length in enumerate(lay.segment_lengths_m):
+        env = np.maximum(env, segment_envelope(length, al, be, nodal[..., 2 * s : 2 * s + 4]))
+    return env
+
+
+@dataclass(frozen=True)
+class HarmonicResponse:
+    """Steady harmonic response at each forcing frequency (complex amplitudes, zero-to-peak).
+
+    frequency_hz: ``(F,)``. nodal: ``(F, n)`` nodal (w m, theta rad). loss_factor: conductor
+    eta = 2 zeta used at each frequency. iterations / converged: of the damping fixed point.
+    """
+
+    span: Span
+    layout: Layout
+    forces: tuple[PointForce, ...]
+    frequency_hz: np.ndarray
+    nodal: np.ndarray
+    loss_factor: np.ndarray
+    iterations: np.ndarray
+    converged: np.ndarray
+    damping: DampingLaw
+
+    @property
+    def omega(self) -> np.ndarray:
+        return TWO_PI * self.frequency_hz
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        return 0.5 * self.loss_factor
+
+    def displacement(self, x_m, derivative: int = 0) -> np.ndarray:
+        """Conductor displacement (m) or its x-derivative at x_m (m), ``(F, P)`` complex."""
+        return field_at(self.span, self.layout, self.omega, self.nodal, x_m,
+                        loss_factor=self.loss_factor, derivatives=(derivative,))[0]
+
+    @property
+    def support_slopes_rad(self) -> np.ndarray:
+        """``(F, 2)`` complex slope at x = 0 and x = L, rad."""
+        return self.nodal[:, [1, self.layout.n_dofs - 1]]
+
+    @property
+    def antinode_amplitude_m(self) -> np.ndarray:
+        """``(F,)`` largest free-loop antinode amplitude along the span (zero-to-peak), m."""
+        return _antinode(self.span, self.layout, self.omega, self.loss_factor, self.nodal)
+
+    def clamp_dofs(self, damper_index: int) -> np.ndarray:
+        """``(F, 2)`` complex clamp displacement (m) and conductor slope (rad) at a damper."""
+        node = self.layout.damper_nodes[damper_index]
+        return self.nodal[:, 2 * node : 2 * node + 2]
+
+    def clamp_force(self, damper_index: int) -> np.ndarray:
+        """``(F, 2)`` complex force (N) and moment (N m) the conductor exerts on a damper."""
+        damper = self.span.dampers[damper_index]
+        d = damper.clamp_stiffness(self.omega, self.span.inboard_sign(damper))
+        return np.einsum("fij,fj->fi", d, self.clamp_dofs(damper_index))
+
+    def damper_power_w(self, damper_index: int) -> np.ndarray:
+        """``(F,)`` mean power dissipated by a damper, W: ``1/2 Re(conj(v) . F)``."""
+        q = self.clamp_dofs(damper_index)
+        force = self.clamp_force(damper_index)
+        return 0.5 * self.omega * np.imag(np.sum(np.conj(q) * force, axis=-1))
+
+    def counterweights(self, damper_index: int) -> dict[str, np.ndarray]:
+        """Counterweight (tip) motion of a double-beam damper: name -> ``(F, 2)`` (u m, u' rad);
+        for a lumped damper ``{"suspended_mass": (F, 1)}`` displacement, m."""
+        damper = self.span.dampers[damper_index]
+        q = self.clamp_dofs(damper_index)
+        if isinstance(damper, DoubleBeamDamper):
+            return damper.arm_tips(self.omega, q, self.span.inboard_sign(damper))
+        assert isinstance(damper, LumpedDamper)
+        return {"suspended_mass": damper.suspended_displacement(self.omega, q)[:, None]}
+
+    @property
+    def input_power_w(self) -> np.ndarray:
+        """``(F,)`` mean power the forces put in, W."""
+        total = np.zeros(self.frequency_hz.shape)
+        for force in self.forces:
+            w = self.nodal[:, 2 * self.layout.node_of(force.position_m)]
+            total += 0.5 * self.omega * np.imag(force.amplitude_n * np.conj(w))
+        return total
+
+    @property
+    def conductor_power_w(self) -> np.ndarray:
+        """``(F,)`` mean power dissipated by conductor self-damping, W."""
+        al, be, ei = _conductor_wavenumbers(self.span, self.omega, self.loss_factor)
+        total = np.zeros(self.frequency_hz.shape)
+        for s, length in enumerate(self.layout.segment_lengths_m):
+            q = self.nodal[:, 2 * s : 2 * s + 4]
+            k = segment_stiffness(length, al, be, ei)
+            total += 0.5 * self.omega * np.einsum("fi,fij,fj->f", np.conj(q), k.imag, q).real
+        return total
+
+    # ---- strain (zero-to-peak, dimensionless) -------------------------------------------
+    def suspension_strain(self, method: str = "boundary-layer") -> np.ndarray:
+        """``(F, 2)`` bending strain at the suspension clamps at x = 0 and x = L.
+
+        method: "boundary-layer" (exact clamp boundary layer from the free-loop slope),
+        "fymax" (pi d f y_max sqrt(m/EI) with the span's antinode amplitude),
+        "poffenberger-swart" (outer-wire strain from Y_b at 89 mm; needs the conductor's
+        outer_wire_diameter_m), "legacy-thesis" (thesis Section 5.3; not a strain).
+        """
+        c, sp = self.span.conductor, self.span
+        if method == "boundary-layer":
+            return _strain.boundary_layer_strain(self.support_slopes_rad, c.diameter_m,
+                                                 sp.tension_n, c.bending_stiffness_n_m2)
+        if method == "poffenberger-swart":
+            if c.outer_wire_diameter_m is None:
+                raise ValueError("poffenberger-swart strain needs conductor.outer_wire_diameter")
+            yb = _strain.poffenberger_swart_amplitude_m(self.support_slopes_rad, sp.tension_n,
+                                                        c.bending_stiffness_n_m2)
+            return _strain.poffenberger_swart_strain(yb, c.outer_wire_diameter_m, sp.tension_n,
+                                                     c.bending_stiffness_n_m2)
+        y = self.antinode_amplitude_m[:, None] * np.ones((1, 2))
+        f = self.frequency_hz[:, None]
+        if method == "fymax":
+            return _strain.fymax_strain(f, y, c.diameter_m, c.mass_per_length_kg_m,
+                                        c.bending_stiffness_n_m2)
+        if method == "legacy-thesis":
+            return _strain.legacy_thesis_strain(f, y, c.diameter_m, c.mass_per_length_kg_m,
+                                                sp.tension_n)
+        raise ValueError(f"unknown strain method {method!r}; use boundary-layer, fymax, "
+                         "poffenberger-swart or legacy-thesis")
+
+    def damper_clamp_strain(self, damper_index: int) -> np.ndarray:
+        """``(F,)`` bending strain at a damper clamp: (d/2) max |w''| on either side."""
+        lay, c = self.layout, self.span.conductor
+        node = lay.damper_nodes[damper_index]
+        al, be, _ = _conductor_wavenumbers(self.span, self.omega, self.loss_factor)
+        curv = []
+        for s, xloc in ((node - 1, lay.segment_lengths_m[node - 1]), (node, 0.0)):
+            d = self.nodal[:, 2 * s : 2 * s + 4]
+            curv.append(segment_field(lay.segment_lengths_m[s], al, be, d, np.array([xloc]),
+                                      (2,))[0][:, 0])
+        return _strain.curvature_strain(np.maximum(np.abs(curv[0]), np.abs(curv[1])),
+                                        c.diameter_m)
+
+
+def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | None = None,
+                      max_iterations: int = 100, tolerance: float = 1e-8,
+                      require_convergence: bool = True) -> HarmonicResponse:
+    """Exact steady response to harmonic point forces at each frequency.
+
+    frequency_hz: forcing frequencies, Hz (> 0). forces: PointForce or a sequence of them (all
+    at the same frequency). damping: conductor damping law (default: the span's).
+    tolerance: relative change of zeta that ends the fixed-point iteration.
+    require_convergence: raise NonConvergenceError if any frequency did not converge.
+    """
+    if isinstance(forces, PointForce):
+        forces = (forces,)
+    forces = tuple(forces)
+    for force in forces:
+        if not 0.0 < force.position_m < span.length_m:
+            raise ValueError(f"force position {force.position_m} m must lie inside the span "
+                             f"(0, {span.length_m}) m")
+    f_hz = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    if np.any(~np.isfinite(f_hz)) or np.any(f_hz <= 0):
+        raise ValueError("frequencies must be finite and > 0 Hz")
+    law = span.conductor_damping if damping is None else damping
+    lay = layout(span, [force.position_m for force in forces])
+    omega = TWO_PI * f_hz
+    d, t = span.conductor.diameter_m, span.tension_n
+    iters = np.ones(f_hz.shape, dtype=np.int64)
+    if not law.amplitude_dependent:
+        eta = 2.0 * law.damping_ratio(f_hz, np.ones_like(f_hz), t)
+        nodal = _solve(span, lay, omega, eta, forces)
+        converged = np.ones(f_hz.shape, dtype=bool)
+    else:
+        zeta = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), t)  # start at Y = 0.1 D
+        nodal = np.empty(f_hz.shape + (lay.n_dofs,), dtype=complex)
+        active = np.ones(f_hz.shape, dtype=bool)
+        converged = np.zeros(f_hz.shape, dtype=bool)
+        for it in range(1, max_iterations + 1):
+            idx = np.flatnonzero(active)
+            sol = _solve(span, lay, omega[idx], 2.0 * zeta[idx], forces)
+            nodal[idx] = sol
+            y_pp = 2.0 * _antinode(span, lay, omega[idx], 2.0 * zeta[idx], sol) / d
+            new = law.damping_ratio(f_hz[idx], np.maximum(y_pp, 1e-12), t)
+            done = np.abs(new - zeta[idx]) <= tolerance * np.abs(new)
+            zeta[idx] = new
+            iters[idx] = it
+            converged[idx[done]] = True
+            active[idx[done]] = False
+            if not active.any():
+                break
+        # the last update changed zeta: re-solve so nodal and zeta agree
+        nodal = _solve(span, lay, omega, 2.0 * zeta, forces)
+        eta = 2.0 * zeta
+        if require_convergence and not converged.all():
+            bad = f_hz[~converged]
+            raise NonConvergenceError(f"self-damping fixed point did not converge in "
+                                      f"{max_iterations} iterations at {bad[:5]} Hz")
+    if not np.all(np.isfinite(nodal)):
+        raise FloatingPointError("non-finite response (undamped resonance or singular system)")
+    return HarmonicResponse(span, lay, forces, f_hz, nodal, np.broadcast_to(eta, f_hz.shape),
+                            iters, converged, law)

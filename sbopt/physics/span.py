@@ -1,0 +1,135 @@
+"""A suspension span: a tensioned conductor pinned at both ends carrying Stockbridge dampers.
+
+The span is assembled by the exact dynamic stiffness method: nodes at the two suspension points,
+at every damper clamp and at every point-force position; exact tensioned-beam segments between
+them (:mod:`sbopt.physics.beam`); each damper's condensed clamp stiffness added at its node
+(:mod:`sbopt.physics.dampers`). Each node carries ``(w, theta)``; the pinned supports keep
+``theta`` free and decouple ``w`` (a unit diagonal, so it adds no eigenvalue below zero).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sbopt.physics.beam import clamped_clamped_count, segment_stiffness, wavenumbers
+from sbopt.physics.conductor import Conductor
+from sbopt.physics.dampers import Damper
+from sbopt.physics.damping import ConstantDamping, DampingLaw
+
+__all__ = ["Span", "Layout", "layout", "global_stiffness", "eigenvalue_count"]
+
+
+@dataclass(frozen=True)
+class Span:
+    """A span with its dampers.
+
+    conductor: :class:`Conductor`. length_m: distance between the suspension points, m.
+    tension_n: horizontal conductor tension, N. dampers: tuple of damper models.
+    conductor_damping: damping law of the conductor (used by forced response only).
+    """
+
+    conductor: Conductor
+    length_m: float
+    tension_n: float
+    dampers: tuple[Damper, ...] = ()
+    conductor_damping: DampingLaw = field(default_factory=ConstantDamping)
+
+    def inboard_sign(self, damper: Damper) -> int:
+        """+1 when the damper's inboard arm (towards mid-span) points towards +x."""
+        return 1 if damper.position_m <= 0.5 * self.length_m else -1
+
+    def with_dampers(self, dampers) -> "Span":
+        return Span(self.conductor, self.length_m, self.tension_n, tuple(dampers),
+                    self.conductor_damping)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Node positions (m, ascending, first 0 and last L) and where the dampers sit."""
+
+    positions_m: np.ndarray
+    damper_nodes: tuple[int, ...]
+
+    @property
+    def n_dofs(self) -> int:
+        return 2 * len(self.positions_m)
+
+    @property
+    def segment_lengths_m(self) -> np.ndarray:
+        return np.diff(self.positions_m)
+
+    def node_of(self, x_m: float) -> int:
+        idx = int(np.argmin(np.abs(self.positions_m - x_m)))
+        if abs(self.positions_m[idx] - x_m) > 1e-9:
+            raise ValueError(f"no node at x = {x_m} m")
+        return idx
+
+
+def layout(span: Span, extra_positions_m=()) -> Layout:
+    """Nodes at the supports, the damper clamps and the given extra positions (m)."""
+    pts = [0.0, float(span.length_m)]
+    pts += [float(d.position_m) for d in span.dampers]
+    pts += [float(x) for x in extra_positions_m]
+    pos = np.unique(np.round(np.asarray(pts), 12))
+    if pos[0] < 0 or pos[-1] > span.length_m:
+        raise ValueError("node outside the span")
+    nodes = tuple(int(np.argmin(np.abs(pos - d.position_m))) for d in span.dampers)
+    return Layout(pos, nodes)
+
+
+def _conductor_params(span: Span, omega, loss_factor):
+    eta = np.broadcast_to(np.asarray(loss_factor, dtype=float), np.shape(omega))
+    c = span.conductor
+    t = span.tension_n * (1.0 + 1j * eta)
+    ei = c.bending_stiffness_n_m2 * (1.0 + 1j * eta)
+    alpha, beta = wavenumbers(omega, t, ei, c.mass_per_length_kg_m)
+    return alpha, beta, ei
+
+
+def global_stiffness(span: Span, lay: Layout, omega, loss_factor=0.0, undamped=False):
+    """Global dynamic stiffness ``(..., n, n)`` complex for circular frequencies omega (rad/s).
+
+    loss_factor: conductor loss factor eta = 2 zeta, scalar or shaped like omega.
+    undamped: drop all damping (conductor and dampers), for free vibration.
+    """
+    omega = np.asarray(omega, dtype=float)
+    if undamped:
+        loss_factor = 0.0
+    alpha, beta, ei = _conductor_params(span, omega, loss_factor)
+    n = lay.n_dofs
+    k = np.zeros(omega.shape + (n, n), dtype=complex)
+    for s, length in enumerate(lay.segment_lengths_m):
+        k[..., 2 * s : 2 * s + 4, 2 * s : 2 * s + 4] += segment_stiffness(length, alpha, beta, ei)
+    for damper, node in zip(span.dampers, lay.damper_nodes):
+        i = 2 * node
+        k[..., i : i + 2, i : i + 2] += damper.clamp_stiffness(
+            omega, span.inboard_sign(damper), undamped=undamped
+        )
+    for w in (0, n - 2):  # pinned supports: decouple the displacement dof
+        k[..., w, :] = 0.0
+        k[..., :, w] = 0.0
+        k[..., w, w] = 1.0
+    return k
+
+
+def eigenvalue_count(span: Span, lay: Layout, omega):
+    """Wittrick-Williams count: natural frequencies of the undamped span below omega (rad/s).
+
+    ``J = sum(J0 of segments clamped at their nodes) + sum(internal counts of the dampers with
+    their clamps held) + s{K(omega)}``, ``s`` the number of negative eigenvalues of the global
+    dynamic stiffness. Exact for any band and any spacing of roots.
+    """
+    omega = np.asarray(omega, dtype=float)
+    c = span.conductor
+    alpha, beta = wavenumbers(omega, span.tension_n, c.bending_stiffness_n_m2,
+                              c.mass_per_length_kg_m)
+    j = np.zeros(omega.shape, dtype=np.int64)
+    for length in lay.segment_lengths_m:
+        j += clamped_clamped_count(length, alpha, beta)
+    for damper in span.dampers:
+        j += damper.internal_count(omega, span.inboard_sign(damper))
+    k = global_stiffness(span, lay, omega, undamped=True).real
+    j += np.count_nonzero(np.linalg.eigvalsh(k) < 0.0, axis=-1)
+    return j
