@@ -135,6 +135,25 @@ class ModeSet:
         xm = np.atleast_1d(np.asarray(xm_m, dtype=float))
         return a.shape(self.omega, root, xm).real
 
+    def damper_mass_fraction(self) -> np.ndarray:
+        """``(N, n_dampers)`` share of each mode's kinetic energy (modal mass) in each damper.
+
+        ``-q^T dD/d(omega^2) q`` of the damper's condensed clamp stiffness D: the mass the
+        damper moves in that mode (its arms, counterweights and clamp), over the unit modal mass.
+        A mode with most of its energy in one damper is a damper mode.
+        """
+        lam = self.omega**2
+        h = 1e-6 * lam
+        out = np.empty((lam.size, len(self.span.dampers)))
+        for i, damper in enumerate(self.span.dampers):
+            sign = self.span.inboard_sign(damper)
+            dp = damper.clamp_stiffness(np.sqrt(lam + h), sign, undamped=True).real
+            dm = damper.clamp_stiffness(np.sqrt(lam - h), sign, undamped=True).real
+            dk = (dp - dm) / (2.0 * h[:, None, None])
+            q = self.clamp_dofs(i)
+            out[:, i] = -np.einsum("ni,nij,nj->n", q, dk, q)
+        return out
+
     def suspended_mass_displacement(self, damper_index: int) -> np.ndarray:
         damper = self.span.dampers[damper_index]
         if not isinstance(damper, LumpedDamper):

@@ -1,0 +1,277 @@
+"""Span files: TOML in SI units, parsed into :class:`sbopt.physics.span.Span` with strict checks.
+
+Schema (a contract other tools rely on: extend it, never rename)::
+
+    [conductor]            diameter (m), mass_per_length (kg/m), bending_stiffness (N m^2),
+                           name, rated_tensile_strength (N), outer_wire_diameter (m),
+                           outer_wire_youngs_modulus (Pa)
+    [span]                 length (m), tension (N)
+    [conductor_damping]    law = "constant" (ratio) | "thesis-eq-2.8" (c, alpha, beta, gamma)
+    [[dampers]]            model = "double-beam" | "lumped", position (m from x = 0), ...
+
+Every problem raises :class:`SpanFileError` naming the field, what is allowed and the fix.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from sbopt.physics.conductor import Conductor
+from sbopt.physics.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
+from sbopt.physics.damping import ConstantDamping, ThesisSelfDamping
+from sbopt.physics.span import Span
+
+__all__ = ["SpanFileError", "load_span", "parse_span", "span_to_dict", "SPAN_TABLES"]
+
+SPAN_TABLES = ("conductor", "span", "conductor_damping", "dampers")
+
+
+class SpanFileError(ValueError):
+    """A span or problem file is invalid. ``field`` is the dotted key at fault."""
+
+    def __init__(self, field: str, message: str, source: str = "<input>"):
+        self.field, self.source = field, source
+        super().__init__(f"{source}: {field}: {message}")
+
+
+class _Reader:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, field, message):
+        raise SpanFileError(field, message, self.source)
+
+    def table(self, data, key, path, required=True):
+        value = data.get(key)
+        if value is None:
+            if required:
+                self.fail(f"{path}{key}", f"missing table [{path}{key}]; add it")
+            return {}
+        if not isinstance(value, dict):
+            self.fail(f"{path}{key}", f"must be a table, got {type(value).__name__}")
+        return value
+
+    def keys(self, data, path, allowed):
+        for key in data:
+            if key not in allowed:
+                self.fail(f"{path}{key}", "unknown key; allowed keys here are "
+                          + ", ".join(sorted(allowed)) + " (check the spelling)")
+
+    def number(self, data, key, path, unit, *, required=True, default=None, minimum=0.0,
+               strict=True):
+        field = f"{path}{key}"
+        if key not in data:
+            if required:
+                self.fail(field, f"missing; give a number in {unit}")
+            return default
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(field, f"must be a number in {unit}, got {type(value).__name__} {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(field, f"must be finite (in {unit}), got {value}")
+        if strict and value <= minimum:
+            self.fail(field, f"must be > {minimum:g} {unit}, got {value:g}")
+        if not strict and value < minimum:
+            self.fail(field, f"must be >= {minimum:g} {unit}, got {value:g}")
+        return value
+
+    def string(self, data, key, path, required=False, choices=None):
+        field = f"{path}{key}"
+        if key not in data:
+            if required:
+                self.fail(field, "missing" + (f"; one of {', '.join(choices)}" if choices else ""))
+            return None
+        value = data[key]
+        if not isinstance(value, str):
+            self.fail(field, f"must be a string, got {type(value).__name__}")
+        if choices and value not in choices:
+            self.fail(field, f"must be one of {', '.join(repr(c) for c in choices)}, got {value!r}")
+        return value
+
+
+_ARM_KEYS = {"mass", "rotary_inertia", "messenger_length", "messenger_bending_stiffness",
+             "messenger_mass_per_length"}
+_DB_KEYS = {"model", "position", "clamp_height", "messenger_bending_stiffness",
+            "messenger_mass_per_length", "inboard", "outboard", "clamp_mass",
+            "clamp_rotary_inertia", "messenger_loss_factor"}
+_LUMPED_KEYS = {"model", "position", "clamp_mass", "suspended_mass", "stiffness", "damping"}
+
+
+def _arm(r: _Reader, data, path, ei, mm):
+    r.keys(data, path, _ARM_KEYS)
+    return DamperArm(
+        mass_kg=r.number(data, "mass", path, "kg"),
+        rotary_inertia_kg_m2=r.number(data, "rotary_inertia", path, "kg m^2", strict=False),
+        messenger_length_m=r.number(data, "messenger_length", path, "m"),
+        messenger_bending_stiffness_n_m2=r.number(data, "messenger_bending_stiffness", path,
+                                                  "N m^2", required=ei is None, default=ei),
+        messenger_mass_per_length_kg_m=r.number(data, "messenger_mass_per_length", path, "kg/m",
+                                                required=mm is None, default=mm, strict=False),
+    )
+
+
+def _damper(r: _Reader, data, path, length):
+    if not isinstance(data, dict):
+        r.fail(path.rstrip("."), "each [[dampers]] entry must be a table")
+    model = r.string(data, "model", path, required=True, choices=("double-beam", "lumped"))
+    pos = r.number(data, "position", path, "m")
+    if not 0.0 < pos < length:
+        r.fail(f"{path}position", f"the clamp must lie inside the span, 0 < position < "
+               f"{length:g} m; got {pos:g} m")
+    if model == "lumped":
+        r.keys(data, path, _LUMPED_KEYS)
+        return LumpedDamper(
+            position_m=pos,
+            clamp_mass_kg=r.number(data, "clamp_mass", path, "kg", strict=False),
+            suspended_mass_kg=r.number(data, "suspended_mass", path, "kg"),
+            stiffness_n_per_m=r.number(data, "stiffness", path, "N/m"),
+            damping_n_s_per_m=r.number(data, "damping", path, "N s/m", required=False,
+                                       default=0.0, strict=False),
+        )
+    r.keys(data, path, _DB_KEYS)
+    ei = r.number(data, "messenger_bending_stiffness", path, "N m^2", required=False)
+    mm = r.number(data, "messenger_mass_per_length", path, "kg/m", required=False, strict=False)
+    return DoubleBeamDamper(
+        position_m=pos,
+        clamp_height_m=r.number(data, "clamp_height", path, "m", strict=False),
+        inboard=_arm(r, r.table(data, "inboard", path), f"{path}inboard.", ei, mm),
+        outboard=_arm(r, r.table(data, "outboard", path), f"{path}outboard.", ei, mm),
+        clamp_mass_kg=r.number(data, "clamp_mass", path, "kg", required=False, default=0.0,
+                               strict=False),
+        clamp_rotary_inertia_kg_m2=r.number(data, "clamp_rotary_inertia", path, "kg m^2",
+                                            required=False, default=0.0, strict=False),
+        messenger_loss_factor=r.number(data, "messenger_loss_factor", path, "(dimensionless)",
+                                       required=False, default=0.1, strict=False),
+    )
+
+
+def _extent(damper, length):
+    if isinstance(damper, LumpedDamper):
+        return damper.position_m, damper.position_m
+    toward_plus = damper.position_m <= 0.5 * length
+    plus, minus = (damper.inboard, damper.outboard) if toward_plus else (damper.outboard,
+                                                                          damper.inboard)
+    return (damper.position_m - minus.messenger_length_m,
+            damper.position_m + plus.messenger_length_m)
+
+
+def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=()) -> Span:
+    """Build a Span from parsed TOML/JSON tables; raises SpanFileError on any problem.
+
+    extra_tables: further top-level keys the caller handles itself (problem files).
+    """
+    r = _Reader(source)
+    if not isinstance(data, dict):
+        r.fail("<root>", "must be a table of [conductor], [span] and [[dampers]]")
+    r.keys(data, "", set(SPAN_TABLES) | set(extra_tables))
+    ct = r.table(data, "conductor", "")
+    r.keys(ct, "conductor.", {"name", "diameter", "mass_per_length", "bending_stiffness",
+                              "rated_tensile_strength", "outer_wire_diameter",
+                              "outer_wire_youngs_modulus"})
+    p = "conductor."
+    conductor = Conductor(
+        diameter_m=r.number(ct, "diameter", p, "m"),
+        mass_per_length_kg_m=r.number(ct, "mass_per_length", p, "kg/m"),
+        bending_stiffness_n_m2=r.number(ct, "bending_stiffness", p, "N m^2"),
+        rated_tensile_strength_n=r.number(ct, "rated_tensile_strength", p, "N", required=False),
+        name=r.string(ct, "name", p),
+        outer_wire_diameter_m=r.number(ct, "outer_wire_diameter", p, "m", required=False),
+        outer_wire_youngs_modulus_pa=r.number(ct, "outer_wire_youngs_modulus", p, "Pa",
+                                              required=False, default=68.9e9),
+    )
+    st = r.table(data, "span", "")
+    r.keys(st, "span.", {"length", "tension"})
+    length = r.number(st, "length", "span.", "m")
+    tension = r.number(st, "tension", "span.", "N")
+    rts = conductor.rated_tensile_strength_n
+    if rts is not None and tension >= rts:
+        r.fail("span.tension", f"{tension:g} N is not below the conductor's rated tensile "
+               f"strength {rts:g} N; lower the tension (typical: 15-25 % RTS)")
+    dt = r.table(data, "conductor_damping", "", required=False)
+    law = r.string(dt, "law", "conductor_damping.", choices=("constant", "thesis-eq-2.8"))
+    if law in (None, "constant"):
+        r.keys(dt, "conductor_damping.", {"law", "ratio"})
+        damping = ConstantDamping(r.number(dt, "ratio", "conductor_damping.", "(dimensionless)",
+                                           required=False, default=0.006, strict=False))
+    else:
+        r.keys(dt, "conductor_damping.", {"law", "c", "alpha", "beta", "gamma"})
+        d0 = ThesisSelfDamping()
+        damping = ThesisSelfDamping(*(
+            r.number(dt, k, "conductor_damping.", "(see thesis Eq 2.8)", required=False,
+                     default=getattr(d0, k), strict=False)
+            for k in ("c", "alpha", "beta", "gamma")))
+    raw = data.get("dampers", [])
+    if not isinstance(raw, list):
+        r.fail("dampers", "must be an array of tables, written [[dampers]]")
+    dampers = tuple(_damper(r, d, f"dampers[{i}].", length) for i, d in enumerate(raw))
+    extents = [_extent(d, length) for d in dampers]
+    for i, (lo, hi) in enumerate(extents):
+        if lo < 0.0 or hi > length:
+            r.fail(f"dampers[{i}].position", f"the damper's messenger arms reach from {lo:g} m "
+                   f"to {hi:g} m, beyond the span [0, {length:g}] m; move it inwards")
+    for a in range(len(dampers)):
+        for b in range(a + 1, len(dampers)):
+            (lo_a, hi_a), (lo_b, hi_b) = extents[a], extents[b]
+            same = dampers[a].position_m == dampers[b].position_m
+            if not (same or (lo_b < hi_a and lo_a < hi_b)):
+                continue
+            r.fail(f"dampers[{b}].position", f"overlaps dampers[{a}] (occupies "
+                   f"{lo_a:g}-{hi_a:g} m, this one {lo_b:g}-{hi_b:g} m); separate them")
+    return Span(conductor, length, tension, dampers, damping)
+
+
+def load_span(path) -> Span:
+    """Read and validate a span file (TOML)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SpanFileError("<file>", f"cannot read: {exc.strerror}", str(path)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpanFileError("<toml>", f"malformed TOML: {exc}", str(path)) from None
+    return parse_span(data, str(path))
+
+
+def _arm_dict(arm: DamperArm):
+    return {"mass": arm.mass_kg, "rotary_inertia": arm.rotary_inertia_kg_m2,
+            "messenger_length": arm.messenger_length_m,
+            "messenger_bending_stiffness": arm.messenger_bending_stiffness_n_m2,
+            "messenger_mass_per_length": arm.messenger_mass_per_length_kg_m}
+
+
+def span_to_dict(span: Span) -> dict[str, Any]:
+    """The span-file tables of a Span (inverse of :func:`parse_span`)."""
+    c = span.conductor
+    cond = {"diameter": c.diameter_m, "mass_per_length": c.mass_per_length_kg_m,
+            "bending_stiffness": c.bending_stiffness_n_m2,
+            "outer_wire_youngs_modulus": c.outer_wire_youngs_modulus_pa}
+    for key, val in (("name", c.name), ("rated_tensile_strength", c.rated_tensile_strength_n),
+                     ("outer_wire_diameter", c.outer_wire_diameter_m)):
+        if val is not None:
+            cond[key] = val
+    law = span.conductor_damping
+    if isinstance(law, ConstantDamping):
+        damping = {"law": "constant", "ratio": law.ratio}
+    else:
+        damping = {"law": "thesis-eq-2.8", "c": law.c, "alpha": law.alpha, "beta": law.beta,
+                   "gamma": law.gamma}
+    dampers = []
+    for d in span.dampers:
+        if isinstance(d, LumpedDamper):
+            dampers.append({"model": "lumped", "position": d.position_m,
+                            "clamp_mass": d.clamp_mass_kg, "suspended_mass": d.suspended_mass_kg,
+                            "stiffness": d.stiffness_n_per_m, "damping": d.damping_n_s_per_m})
+        else:
+            dampers.append({"model": "double-beam", "position": d.position_m,
+                            "clamp_height": d.clamp_height_m, "clamp_mass": d.clamp_mass_kg,
+                            "clamp_rotary_inertia": d.clamp_rotary_inertia_kg_m2,
+                            "messenger_loss_factor": d.messenger_loss_factor,
+                            "inboard": _arm_dict(d.inboard), "outboard": _arm_dict(d.outboard)})
+    return {"conductor": cond, "span": {"length": span.length_m, "tension": span.tension_n},
+            "conductor_damping": damping, "dampers": dampers}

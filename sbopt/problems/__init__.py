@@ -1,0 +1,1 @@
+"""problems (see the README for the roadmap)."""

@@ -1,0 +1,1 @@
+"""report (see the README for the roadmap)."""

@@ -1,0 +1,1 @@
+"""run (see the README for the roadmap)."""

@@ -1,0 +1,1 @@
+"""solvers (see the README for the roadmap)."""
