@@ -62,19 +62,24 @@ class Layout:
 
     def node_of(self, x_m: float) -> int:
         idx = int(np.argmin(np.abs(self.positions_m - x_m)))
-        if abs(self.positions_m[idx] - x_m) > 1e-9:
+        if abs(self.positions_m[idx] - x_m) > 1e-8:
             raise ValueError(f"no node at x = {x_m} m")
         return idx
 
 
 def layout(span: Span, extra_positions_m=()) -> Layout:
     """Nodes at the supports, the damper clamps and the given extra positions (m)."""
-    pts = [0.0, float(span.length_m)]
-    pts += [float(d.position_m) for d in span.dampers]
-    pts += [float(x) for x in extra_positions_m]
-    pos = np.unique(np.round(np.asarray(pts), 12))
-    if pos[0] < 0 or pos[-1] > span.length_m:
-        raise ValueError("node outside the span")
+    length = float(span.length_m)
+    inner = [float(d.position_m) for d in span.dampers] + [float(x) for x in extra_positions_m]
+    if any(not 0.0 < x < length for x in inner):
+        raise ValueError(f"node outside the span (0, {length:g}) m")
+    pos = [0.0]
+    for x in sorted(inner) + [length]:
+        if x - pos[-1] > 1e-9:  # points closer than 1 nm share a node
+            pos.append(x)
+        elif x == length:
+            pos[-1] = length
+    pos = np.asarray(pos)
     nodes = tuple(int(np.argmin(np.abs(pos - d.position_m))) for d in span.dampers)
     return Layout(pos, nodes)
 

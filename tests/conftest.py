@@ -1,0 +1,35 @@
+"""Shared inputs: the thesis's conductor and damper (Table 2.1), built from cited data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sbopt.physics.conductor import Conductor
+from sbopt.physics.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+
+# Thesis Table 2.1 (Drake 795 kcmil 26/7 and the tested damper)
+DRAKE = Conductor(diameter_m=0.028143, mass_per_length_kg_m=1.628, bending_stiffness_n_m2=1602.0,
+                  rated_tensile_strength_n=139200.0, outer_wire_diameter_m=0.00444)
+HEAVY_ARM = DamperArm(3.4, 0.0175, 0.30, 31.8, 0.25)
+LIGHT_ARM = DamperArm(1.46, 0.015, 0.22, 31.8, 0.25)
+
+
+def thesis_damper(position_m, loss_factor=0.1, **kw):
+    """The thesis damper with its heavy arm towards mid-span (physics notes section 1)."""
+    return DoubleBeamDamper(position_m, 0.05, HEAVY_ARM, LIGHT_ARM,
+                            messenger_loss_factor=loss_factor, **kw)
+
+
+def chapter3_damper(position_m, damping=0.0):
+    """Thesis Chapter 3 lumped damper with the inputs of physics notes section 1."""
+    return LumpedDamper(position_m, 0.2, 1356.96 / 16.7603**2, 1356.96, damping)
+
+
+@pytest.fixture
+def drake():
+    return DRAKE
