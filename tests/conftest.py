@@ -33,3 +33,13 @@ def chapter3_damper(position_m, damping=0.0):
 @pytest.fixture
 def drake():
     return DRAKE
+
+
+# CI runs derandomised (reproducible) property tests; locally hypothesis explores freely.
+import os  # noqa: E402
+
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")

@@ -84,15 +84,16 @@ class DamperArm:
             k[..., 2:, 2:]
         )
 
-    def shape(self, omega, root_dofs, xm, loss_factor=0.0):
-        """Absolute messenger displacement u(xm) (m) for root dofs ``(..., 2)`` in the arm frame."""
+    def shape(self, omega, root_dofs, xm, loss_factor=0.0, derivative=0):
+        """Absolute messenger displacement u(xm) (m), or its derivative of the given order
+        (0..3), for root dofs ``(..., 2)`` in the arm frame; xm from the clamp, m."""
         _, tip_map = self.root_stiffness(omega, loss_factor)
         ei = self.messenger_bending_stiffness_n_m2 * (1.0 + 1j * loss_factor)
         al, be = wavenumbers(omega, 0.0, ei, self.messenger_mass_per_length_kg_m)
         root_dofs = np.asarray(root_dofs, dtype=complex)
         tip = np.einsum("...ij,...j->...i", tip_map, root_dofs)
         d = np.concatenate([root_dofs, tip], axis=-1)
-        return segment_field(self.messenger_length_m, al, be, d, xm)[0]
+        return segment_field(self.messenger_length_m, al, be, d, xm, (derivative,))[0]
 
 
 @dataclass(frozen=True)

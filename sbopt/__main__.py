@@ -1,0 +1,5 @@
+import sys
+
+from sbopt.cli.main import main
+
+sys.exit(main())

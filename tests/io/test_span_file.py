@@ -1,0 +1,156 @@
+"""Span files: every shipped file loads; every kind of bad input is named with its fix."""
+
+import copy
+import math
+import tomllib
+
+import pytest
+
+from sbopt.io.span_file import SpanFileError, load_span, parse_span, span_to_dict
+from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
+from sbopt.physics.damping import ThesisSelfDamping
+from tests.conftest import PROBLEMS
+
+ISSUE_EXAMPLE = """
+[conductor]
+name = "Drake ACSR 795 kcmil 26/7"
+diameter = 0.028143
+mass_per_length = 1.628
+bending_stiffness = 1602.0
+rated_tensile_strength = 139200.0
+
+[span]
+length = 27.25
+tension = 27840.0
+
+[[dampers]]
+model = "double-beam"
+position = 0.94
+clamp_height = 0.05
+messenger_bending_stiffness = 31.8
+messenger_mass_per_length = 0.25
+[dampers.inboard]
+mass = 3.4
+rotary_inertia = 0.0175
+messenger_length = 0.30
+[dampers.outboard]
+mass = 1.46
+rotary_inertia = 0.015
+messenger_length = 0.22
+
+[[dampers]]
+model = "lumped"
+position = 20.908
+clamp_mass = 0.2
+suspended_mass = 4.83
+stiffness = 1356.96
+damping = 0.0
+"""
+
+
+def base():
+    return tomllib.loads(ISSUE_EXAMPLE)
+
+
+def test_issue_schema_example_parses():
+    span = parse_span(base())
+    assert span.length_m == 27.25 and span.tension_n == 27840.0
+    db, lp = span.dampers
+    assert isinstance(db, DoubleBeamDamper) and isinstance(lp, LumpedDamper)
+    assert db.inboard.mass_kg == 3.4 and db.outboard.messenger_length_m == 0.22
+    assert db.inboard.messenger_bending_stiffness_n_m2 == 31.8
+    assert db.messenger_loss_factor == 0.1 and db.clamp_mass_kg == 0.0  # documented defaults
+
+
+@pytest.mark.parametrize("path", sorted(PROBLEMS.glob("*.toml")), ids=lambda p: p.name)
+def test_shipped_span_files_load_and_round_trip(path):
+    span = load_span(path)
+    assert parse_span(span_to_dict(span)) == span
+
+
+def test_thesis_damping_law_table():
+    data = base()
+    data["conductor_damping"] = {"law": "thesis-eq-2.8", "gamma": 1.9}
+    law = parse_span(data).conductor_damping
+    assert isinstance(law, ThesisSelfDamping) and law.gamma == 1.9 and law.c == 20760.0
+
+
+def mutate(path, value):
+    data = base()
+    node = data
+    keys = path.split(".")
+    for k in keys[:-1]:
+        node = node[int(k)] if isinstance(node, list) else node[k]
+    last = keys[-1]
+    if value is DELETE:
+        del node[last]
+    else:
+        node[last] = value
+    return data
+
+
+DELETE = object()
+
+CASES = [
+    ("conductor.diametre", 0.03, "conductor.diametre", "unknown key"),
+    ("conductor.diameter", DELETE, "conductor.diameter", "missing"),
+    ("conductor.diameter", "28 mm", "conductor.diameter", "must be a number in m"),
+    ("conductor.diameter", True, "conductor.diameter", "must be a number"),
+    ("conductor.mass_per_length", math.nan, "conductor.mass_per_length", "finite"),
+    ("conductor.bending_stiffness", -1.0, "conductor.bending_stiffness", "> 0"),
+    ("span.length", -27.25, "span.length", "> 0"),
+    ("span.length", math.inf, "span.length", "finite"),
+    ("span.tension", 150000.0, "span.tension", "rated tensile strength"),
+    ("span.sag", 1.0, "span.sag", "unknown key"),
+    ("dampers.0.position", 30.0, "dampers[0].position", "inside the span"),
+    ("dampers.0.position", 0.0, "dampers[0].position", "> 0 m"),
+    ("dampers.0.position", 0.1, "dampers[0].position", "beyond the span"),
+    ("dampers.1.position", 1.0, "dampers[1].position", "overlaps dampers[0]"),
+    ("dampers.0.model", "stockbridge", "dampers[0].model", "one of"),
+    ("dampers.0.inboard.mass", 0.0, "dampers[0].inboard.mass", "> 0"),
+    ("dampers.0.inboard.colour", "red", "dampers[0].inboard.colour", "unknown key"),
+    ("dampers.0.outboard", DELETE, "dampers[0].outboard", "missing table"),
+    ("dampers.1.stiffness", DELETE, "dampers[1].stiffness", "missing"),
+    ("dampers.1.damping", -2.0, "dampers[1].damping", ">= 0"),
+    ("dampers.1.clamp_height", 0.05, "dampers[1].clamp_height", "unknown key"),
+    ("dampers", {"model": "lumped"}, "dampers", "array of tables"),
+    ("conductor_damping", {"law": "magic"}, "conductor_damping.law", "one of"),
+    ("conductor_damping", {"law": "constant", "ratio": -0.1}, "conductor_damping.ratio", ">= 0"),
+    ("extra", {}, "extra", "unknown key"),
+]
+
+
+@pytest.mark.parametrize("path,value,field,text", CASES, ids=[c[0] + ":" + c[3] for c in CASES])
+def test_bad_input_names_the_field(path, value, field, text):
+    with pytest.raises(SpanFileError) as err:
+        parse_span(mutate(path, value), "span.toml")
+    assert err.value.field == field
+    assert text in str(err.value)
+    assert str(err.value).startswith("span.toml: " + field)
+
+
+def test_same_position_overlaps_for_lumped_dampers():
+    data = base()
+    data["dampers"][1]["position"] = 13.0
+    data["dampers"].append(copy.deepcopy(data["dampers"][1]))
+    with pytest.raises(SpanFileError, match="overlaps"):
+        parse_span(data)
+
+
+def test_far_end_damper_orientation():
+    """A damper past mid-span has its inboard arm towards -x: its extent is mirrored."""
+    data = base()
+    data["dampers"][0]["position"] = 27.25 - 0.25  # outboard arm (0.22 m) towards x = L: fits
+    parse_span(data)
+    data["dampers"][0]["position"] = 27.25 - 0.2
+    with pytest.raises(SpanFileError, match="beyond the span"):
+        parse_span(data)
+
+
+def test_malformed_and_missing_files(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[conductor\ndiameter = 1\n")
+    with pytest.raises(SpanFileError, match="malformed TOML"):
+        load_span(bad)
+    with pytest.raises(SpanFileError, match="cannot read"):
+        load_span(tmp_path / "absent.toml")

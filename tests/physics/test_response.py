@@ -1,0 +1,220 @@
+"""Forced harmonic response: closed forms, power balance, FE reference, reciprocity, damping."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from sbopt.io.span_file import load_span
+from sbopt.physics.conductor import bare_span_frequencies_hz
+from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
+from sbopt.physics.damping import ConstantDamping, ThesisSelfDamping
+from sbopt.physics.modal import modal_displacement
+from sbopt.physics.modes import modes
+from sbopt.physics.response import PointForce, harmonic_response
+from sbopt.physics.span import Span
+from tests.conftest import DRAKE, PROBLEMS, chapter3_damper, thesis_damper
+from tests.physics.test_modes import random_spans
+from tests.reference.fe_model import FEModel
+
+M, EI = DRAKE.mass_per_length_kg_m, DRAKE.bending_stiffness_n_m2
+
+
+def test_bare_span_matches_closed_form_modal_series():
+    """Pinned bare span, hysteretic damping on T and EI: the exact response equals the modal
+    series with sin(n pi x / L) modes and Eq 4.44 frequencies (independent closed form)."""
+    length, tension, zeta, x_f = 27.25, 27840.0, 0.004, 9.1
+    span = Span(DRAKE, length, tension, (), ConstantDamping(zeta))
+    f = np.array([3.3, 11.0, 24.49, 48.0, 130.0])
+    x = np.array([0.7, 9.1, 20.0])
+    r = harmonic_response(span, f, PointForce(x_f, 10.0))
+    n = np.arange(1, 20001)[:, None]
+    wn = 2 * np.pi * bare_span_frequencies_hz(DRAKE, length, tension, n[:, 0])[:, None]
+    w = 2 * np.pi * f[None, :]
+    den = wn**2 * (1 + 2j * zeta) - w**2  # (n, F)
+    phi_f = np.sin(n * np.pi * x_f / length)
+    series = (2 / (M * length)) * 10.0 * np.einsum(
+        "nf,np->fp", phi_f / den, np.sin(n * np.pi * x[None, :] / length))
+    got = r.displacement(x)
+    assert np.max(np.abs(got - series) / np.abs(series).max(axis=1, keepdims=True)) < 1e-7
+    slope = (2 / (M * length)) * 10.0 * np.sum(phi_f * (n * np.pi / length) / den, axis=0)
+    assert np.max(np.abs(r.support_slopes_rad[:, 0] - slope) / np.abs(slope)) < 1e-4
+
+
+def _conductor_dissipation_by_quadrature(r):
+    """1/2 omega eta int (T |w'|^2 + EI |w''|^2) dx, Gauss-Legendre per segment."""
+    pos = r.layout.positions_m
+    total = np.zeros(r.frequency_hz.size)
+    alpha_max = 2 * np.pi * r.frequency_hz.max() * np.sqrt(M / r.span.tension_n)
+    for a, b in zip(pos[:-1], pos[1:]):
+        npts = int(min(4000, 64 + 12 * alpha_max * (b - a)))
+        xg, wg = np.polynomial.legendre.leggauss(npts)
+        x = 0.5 * (b - a) * (xg + 1) + a
+        x = np.clip(x, a + 1e-12, b - 1e-12)
+        w1 = r.displacement(x, 1)
+        w2 = r.displacement(x, 2)
+        dens = r.span.tension_n * np.abs(w1) ** 2 + EI * np.abs(w2) ** 2
+        total += 0.5 * r.omega * r.loss_factor * (dens @ (0.5 * (b - a) * wg))
+    return total
+
+
+def _damper_dissipation_by_quadrature(r, i):
+    d = r.span.dampers[i]
+    q = r.clamp_dofs(i)
+    if isinstance(d, LumpedDamper):
+        z = d.suspended_displacement(r.omega, q)
+        return 0.5 * d.damping_n_s_per_m * r.omega**2 * np.abs(z - q[:, 0]) ** 2
+    assert isinstance(d, DoubleBeamDamper)
+    total = np.zeros(r.frequency_hz.size)
+    for arm, sgn in d.arms(r.span.inboard_sign(d)):
+        xg, wg = np.polynomial.legendre.leggauss(64)
+        xm = 0.5 * arm.messenger_length_m * (xg + 1)
+        root = np.stack([q[:, 0], sgn * q[:, 1]], axis=-1)
+        u2 = arm.shape(r.omega, root, xm, d.messenger_loss_factor, derivative=2)
+        total += (0.5 * r.omega * d.messenger_loss_factor * arm.messenger_bending_stiffness_n_m2
+                  * (np.abs(u2) ** 2 @ (0.5 * arm.messenger_length_m * wg)))
+    return total
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(span=random_spans(max_length=120.0), zeta=st.floats(0.001, 0.03),
+       f_lo=st.floats(3.0, 60.0), x_frac=st.floats(0.05, 0.95), c=st.floats(0.0, 200.0))
+def test_power_balance_by_independent_quadrature(span, zeta, f_lo, x_frac, c):
+    """Input power = conductor self-damping + every damper's dissipation; the dissipations are
+    integrated from the fields (not from the dynamic stiffness matrices)."""
+    dampers = tuple(LumpedDamper(d.position_m, d.clamp_mass_kg, d.suspended_mass_kg,
+                                 d.stiffness_n_per_m, c) if isinstance(d, LumpedDamper) else d
+                    for d in span.dampers)
+    span = Span(span.conductor, span.length_m, span.tension_n, dampers, ConstantDamping(zeta))
+    x_f = x_frac * span.length_m
+    if any(abs(x_f - d.position_m) < 0.05 for d in dampers):
+        x_f = 0.5 * (x_f + min(d.position_m for d in dampers)) if x_f > 1 else x_f + 0.3
+    f = np.linspace(f_lo, f_lo * 1.3, 4)
+    r = harmonic_response(span, f, PointForce(x_f, 5.0))
+    p_in = r.input_power_w
+    p_cond = _conductor_dissipation_by_quadrature(r)
+    p_damp = sum(_damper_dissipation_by_quadrature(r, i) for i in range(len(dampers)))
+    assert np.all(p_in > 0)
+    assert np.allclose(p_cond + p_damp, p_in, rtol=1e-6)
+    # and the matrix-based powers the library reports agree with the quadrature
+    assert np.allclose(r.conductor_power_w, p_cond, rtol=1e-6)
+    for i in range(len(dampers)):
+        assert np.allclose(r.damper_power_w(i), _damper_dissipation_by_quadrature(r, i),
+                           rtol=1e-6, atol=1e-12 * p_in.max())
+
+
+def test_forced_response_matches_fe():
+    span = Span(DRAKE, 27.25, 27840.0, (thesis_damper(0.94), chapter3_damper(20.0, 5.0)),
+                ConstantDamping(0.006))
+    f = np.array([7.3, 15.0, 26.5, 33.3, 47.0])
+    x_f = 13.625
+    r = harmonic_response(span, f, PointForce(x_f, 20.0))
+    fe = FEModel(span, 0.02, 16, extra_nodes_m=[x_f], conductor_loss_factor=0.012)
+    u = fe.response(f, [(x_f, 20.0)])
+    for x in (x_f, 0.94, 20.0):
+        ref = u[:, fe.node_dof(x)]
+        got = r.displacement([x])[:, 0]
+        assert np.max(np.abs(got - ref) / np.abs(ref)) < 1e-4
+    # the support slope and the counterweight motion
+    assert np.allclose(r.support_slopes_rad[:, 0], u[:, fe.node_dof(0.0, which=1)], rtol=1e-4)
+    tip = r.counterweights(0)["inboard"][:, 0]
+    ref_tip = u[:, int(np.flatnonzero(fe.free == fe.tips[0]["inboard"][0])[0])]
+    assert np.allclose(tip, ref_tip, rtol=1e-4)
+
+
+@settings(max_examples=20, deadline=None)
+@given(span=random_spans(max_length=400.0), xa=st.floats(0.02, 0.98), xb=st.floats(0.02, 0.98),
+       f_hz=st.floats(2.0, 150.0))
+def test_reciprocity(span, xa, xb, f_hz):
+    """Maxwell-Betti: w(x_b) for a unit force at x_a equals w(x_a) for a unit force at x_b."""
+    a, b = xa * span.length_m, xb * span.length_m
+    ra = harmonic_response(span, [f_hz], PointForce(a, 1.0))
+    rb = harmonic_response(span, [f_hz], PointForce(b, 1.0))
+    wab = ra.displacement([b])[0, 0]
+    wba = rb.displacement([a])[0, 0]
+    assert abs(wab - wba) <= 1e-8 * max(abs(wab), abs(wba)) + 1e-18
+
+
+def test_long_span_high_frequency_is_stable():
+    """1500 m span, up to 200 Hz, two dampers: finite response and an exact power balance."""
+    span = Span(DRAKE, 1500.0, 0.25 * 139200.0, (thesis_damper(2.0), thesis_damper(1498.0)),
+                ConstantDamping(0.02))
+    f = np.linspace(1.0, 200.0, 300)
+    r = harmonic_response(span, f, PointForce(700.3, 100.0))
+    assert np.all(np.isfinite(r.nodal))
+    bal = r.input_power_w - r.conductor_power_w - r.damper_power_w(0) - r.damper_power_w(1)
+    assert np.max(np.abs(bal) / r.input_power_w) < 1e-8
+    assert np.all(np.isfinite(r.antinode_amplitude_m))
+    assert np.all(np.isfinite(r.displacement(np.linspace(0, 1500, 31))))
+
+
+def test_thesis_self_damping_law_units():
+    """Eq 2.8 with f in Hz, Y = Ypp/D, T in N: zeta = 0.006 at 26.5 Hz for Y = 0.051 at
+    27.84 kN, and 0.002-0.025 over 10-50 Hz (physics notes section 4)."""
+    law = ThesisSelfDamping()
+    assert law.damping_ratio(26.5, 0.051, 27840.0) == pytest.approx(0.006, rel=0.02)
+    z = law.damping_ratio(np.array([10.0, 50.0]), np.array([0.05, 0.3]), 27840.0)
+    assert 0.001 < z[0] < 0.004 and 0.01 < z[1] < 0.03
+
+
+def test_self_damping_fixed_point_converges_and_is_consistent():
+    span = load_span(PROBLEMS / "thesis-test-span-27840N.toml")
+    law = ThesisSelfDamping()
+    f = np.linspace(7.0, 50.0, 200)
+    r = harmonic_response(span, f, PointForce(13.625, 20.0), damping=law)
+    assert r.converged.all() and r.iterations.max() > 2
+    y_pp_over_d = 2 * r.antinode_amplitude_m / DRAKE.diameter_m
+    assert np.allclose(r.damping_ratio, law.damping_ratio(f, y_pp_over_d, span.tension_n),
+                       rtol=1e-6)
+    # the same response as a constant-damping solve at the converged ratio
+    i = 57
+    rc = harmonic_response(span, f[i:i + 1], PointForce(13.625, 20.0),
+                           damping=ConstantDamping(float(r.damping_ratio[i])))
+    assert np.allclose(rc.nodal[0], r.nodal[i], rtol=1e-9)
+
+
+def test_modal_superposition_converges_to_direct_solution():
+    """Thesis modal superposition with proportional (hysteretic) damping converges to the exact
+    direct solution as modes are added (thesis Eqs 4.62-4.69, physics notes section 3)."""
+    eta = 0.02
+    span = Span(DRAKE, 27.25, 27840.0, (thesis_damper(0.94, loss_factor=eta),),
+                ConstantDamping(eta / 2))
+    ms = modes(span, count=400)
+    f = np.linspace(8, 40, 40)
+    forces = [PointForce(13.0, 20.0)]
+    x = [5.0, 13.0]
+    ref = harmonic_response(span, f, forces).displacement(x)
+    errors = []
+    for n in (25, 50, 100, 200, 400):
+        u = modal_displacement(ms, f, forces, x, eta / 2, "hysteretic", n)
+        errors.append(np.max(np.abs(u - ref)) / np.max(np.abs(ref)))
+    assert all(b < a for a, b in zip(errors, errors[1:]))
+    assert errors[-1] < 2e-5
+
+
+def test_modal_damping_misses_a_non_proportional_damper():
+    """With the damper's own loss factor, diagonal (viscous) modal damping is only approximate:
+    the physics notes' finding that decoupled modal damping can miss the exact response."""
+    span = load_span(PROBLEMS / "thesis-test-span-27840N.toml")  # eta_m = 0.1, zeta = 0.006
+    ms = modes(span, count=200)
+    f = np.linspace(8, 40, 300)
+    ref = harmonic_response(span, f, PointForce(13.625, 20.0)).displacement([13.625])[:, 0]
+    u = modal_displacement(ms, f, [PointForce(13.625, 20.0)], [13.625], 0.006, "viscous")[:, 0]
+    assert np.max(np.abs(np.abs(u) / np.abs(ref) - 1)) > 0.1
+
+
+def test_antinode_amplitude_is_the_largest_loop_amplitude():
+    span = Span(DRAKE, 27.25, 27840.0, (), ConstantDamping(0.005))
+    f1 = bare_span_frequencies_hz(DRAKE, 27.25, 27840.0, 7)
+    r = harmonic_response(span, [f1], PointForce(13.625, 1.0))
+    w = np.abs(r.displacement(np.linspace(0, 27.25, 20001)))
+    assert r.antinode_amplitude_m[0] == pytest.approx(w.max(), rel=2e-3)
+
+
+def test_input_validation():
+    span = load_span(PROBLEMS / "thesis-test-span-27840N.toml")
+    with pytest.raises(ValueError, match="inside the span"):
+        harmonic_response(span, [10.0], PointForce(30.0, 1.0))
+    with pytest.raises(ValueError, match="> 0"):
+        harmonic_response(span, [0.0, 10.0], PointForce(3.0, 1.0))
+    with pytest.raises(ValueError, match="finite"):
+        harmonic_response(span, [np.nan], PointForce(3.0, 1.0))
