@@ -25,16 +25,6 @@ from sbopt.physics.beam import clamped_clamped_count, segment_field, segment_sti
 __all__ = ["DamperArm", "DoubleBeamDamper", "LumpedDamper", "Damper"]
 
 
-def _inv2(a):
-    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
-    out = np.empty_like(a)
-    out[..., 0, 0] = a[..., 1, 1] / det
-    out[..., 1, 1] = a[..., 0, 0] / det
-    out[..., 0, 1] = -a[..., 0, 1] / det
-    out[..., 1, 0] = -a[..., 1, 0] / det
-    return out
-
-
 def _negative_count_sym2(a):
     """Number of negative eigenvalues of real symmetric 2x2 matrices ``(..., 2, 2)``."""
     a = np.real(a)
@@ -73,9 +63,21 @@ class DamperArm:
     def root_stiffness(self, omega, loss_factor):
         """Condensed 2x2 stiffness at the arm root in its own frame, and the tip map."""
         k, _, _ = self._element(omega, loss_factor)
-        ktt_inv = _inv2(k[..., 2:, 2:])
-        tip_map = -ktt_inv @ k[..., 2:, :2]  # tip dofs = tip_map @ root dofs
-        return k[..., :2, :2] + k[..., :2, 2:] @ tip_map, tip_map
+        # tip dofs = tip_map @ root dofs, tip_map = -Ktt^-1 Ktr; written out elementwise
+        # (batched 2x2 matmuls are slow in numpy)
+        a, b, c = k[..., 2, 2], k[..., 2, 3], k[..., 3, 3]
+        det = a * c - b * b
+        i00, i01, i11 = c / det, -b / det, a / det
+        tip_map = np.empty(k.shape[:-2] + (2, 2), dtype=complex)
+        for r in (0, 1):
+            tip_map[..., 0, r] = -(i00 * k[..., 2, r] + i01 * k[..., 3, r])
+            tip_map[..., 1, r] = -(i01 * k[..., 2, r] + i11 * k[..., 3, r])
+        root = np.empty_like(tip_map)
+        for r in (0, 1):
+            for q in (0, 1):
+                root[..., r, q] = (k[..., r, q] + k[..., r, 2] * tip_map[..., 0, q]
+                                   + k[..., r, 3] * tip_map[..., 1, q])
+        return root, tip_map
 
     def internal_count(self, omega):
         """Natural frequencies below omega of the arm with its root clamped (undamped)."""
