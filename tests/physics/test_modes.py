@@ -132,7 +132,9 @@ def random_spans(draw, max_length=80.0):
 def test_spectrum_is_complete_and_matches_fe_on_random_spans(span, f_max):
     """Wittrick-Williams count and frequencies against the FE reference (upper bounds)."""
     exact = natural_frequencies_hz(span, max_frequency_hz=f_max)
-    fe = FEModel(span, element_length_m=0.1, arm_elements=12).natural_frequencies_hz(f_max * 1.05)
+    # 4 messenger elements: enough for these frequencies; many very short stiff elements make
+    # the dense generalized eigensolver lose ~1e-5 to round-off
+    fe = FEModel(span, element_length_m=0.15, arm_elements=4).natural_frequencies_hz(f_max * 1.05)
     n = exact.size
     assert fe.size >= n
     if n:
