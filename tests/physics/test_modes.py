@@ -252,3 +252,20 @@ def test_natural_frequency_arguments_are_checked():
     band = natural_frequencies_hz(span, max_frequency_hz=20.0, min_frequency_hz=10.0)
     full = natural_frequencies_hz(span, max_frequency_hz=20.0)
     assert np.allclose(band, full[full > 10.0])
+
+
+def test_1500m_span_to_200_hz():
+    """Long span, high band: the bare count and frequencies follow Eq 4.44 in 195-200 Hz, and
+    with dampers the spectrum does not depend on where extra nodes are put (exact segments)."""
+    bare = Span(DRAKE, 1500.0, 0.25 * 139200.0)
+    f = natural_frequencies_hz(bare, max_frequency_hz=200.0, min_frequency_hz=195.0)
+    n = np.arange(1, 6000)
+    ref = bare_span_frequencies_hz(DRAKE, 1500.0, bare.tension_n, n)
+    ref = ref[(ref > 195.0) & (ref <= 200.0)]
+    assert f.size == ref.size > 30
+    assert np.max(np.abs(f / ref - 1)) < 1e-10
+    span = bare.with_dampers((thesis_damper(3.0), thesis_damper(1497.0)))
+    lay = layout(span)
+    lay_extra = layout(span, [1.7, 400.0, 1111.1])
+    w = 2 * np.pi * np.linspace(150.0, 200.0, 40)
+    assert np.array_equal(eigenvalue_count(span, lay, w), eigenvalue_count(span, lay_extra, w))

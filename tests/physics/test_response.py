@@ -218,3 +218,24 @@ def test_input_validation():
         harmonic_response(span, [0.0, 10.0], PointForce(3.0, 1.0))
     with pytest.raises(ValueError, match="finite"):
         harmonic_response(span, [np.nan], PointForce(3.0, 1.0))
+
+
+def test_clamp_jumps_equal_the_damper_force_and_moment():
+    """At a damper clamp the conductor's shear and bending moment jump by exactly the force and
+    moment of the damper model (physics notes section 2), and the damper-clamp strain is
+    (d/2) max |w''| of the two sides."""
+    span = load_span(PROBLEMS / "thesis-test-span-27840N.toml")
+    f = np.linspace(8.0, 45.0, 7)
+    r = harmonic_response(span, f, PointForce(13.625, 20.0))
+    a, h = span.dampers[0].position_m, 1e-9
+    ei = EI * (1 + 1j * r.loss_factor)
+    t = span.tension_n * (1 + 1j * r.loss_factor)
+    w2 = [r.displacement([x], 2)[:, 0] for x in (a - h, a)]
+    w3 = [r.displacement([x], 3)[:, 0] for x in (a - h, a)]
+    w1 = [r.displacement([x], 1)[:, 0] for x in (a - h, a)]
+    force, moment = r.clamp_force(0).T  # exerted by the conductor on the damper
+    shear_jump = (ei * w3[1] - t * w1[1]) - (ei * w3[0] - t * w1[0])
+    assert np.allclose(shear_jump, -force, rtol=1e-5)  # the damper pushes back
+    assert np.allclose(ei * (w2[0] - w2[1]), -moment, rtol=1e-5)
+    strain = 0.5 * DRAKE.diameter_m * np.maximum(np.abs(w2[0]), np.abs(w2[1]))
+    assert np.allclose(r.damper_clamp_strain(0), strain, rtol=1e-6)
