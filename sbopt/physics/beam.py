@@ -179,3 +179,17 @@ def segment_envelope(length, alpha, beta, dofs):
         env = np.sqrt(0.5 * (np.abs(p) ** 2 + np.abs(q) ** 2 + np.abs(p * p + q * q)))
         best = np.maximum(best, env)
     return best
+
+
+def segment_integral(length, alpha, beta, dofs):
+    """Integral of the homogeneous field over the segment, ``int_0^l w dx`` (m^2 per unit dofs).
+
+    Only the symmetric part contributes: ``2 A sin(alpha c)/alpha + 2 B tanh(beta c)/beta``.
+    """
+    c, shift, s, co, t, ds, da = _half_quantities(length, alpha, beta)
+    dofs = np.asarray(dofs)
+    w1, r1, w2, r2 = dofs[..., 0], dofs[..., 1], dofs[..., 2], dofs[..., 3]
+    ws, rs = 0.5 * (w1 + w2), 0.5 * (r2 - r1)
+    a_s = (beta * t * ws - rs) / ds
+    b_s = (alpha * s * ws + co * rs) / ds
+    return 2.0 * a_s * s / alpha + 2.0 * b_s * t / beta

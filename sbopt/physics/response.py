@@ -12,14 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbopt.physics.beam import segment_envelope, segment_field, segment_stiffness, wavenumbers
+from sbopt.physics import batch as _batch
+from sbopt.physics.beam import (segment_envelope, segment_field, segment_integral,
+                                segment_stiffness, wavenumbers)
 from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.damping import DampingLaw
 from sbopt.physics.modes import field_at
-from sbopt.physics.span import Layout, Span, global_stiffness, layout
+from sbopt.physics.span import Layout, Span, damper_blocks, layout
 from sbopt.physics import strain as _strain
 
-__all__ = ["PointForce", "HarmonicResponse", "harmonic_response", "NonConvergenceError"]
+__all__ = ["PointForce", "DistributedForce", "HarmonicResponse", "harmonic_response",
+           "NonConvergenceError"]
 
 TWO_PI = 2.0 * np.pi
 
@@ -37,12 +40,30 @@ class PointForce:
     amplitude_n: complex = 1.0
 
 
+@dataclass(frozen=True)
+class DistributedForce:
+    """A uniform harmonic load along the whole span, amplitude_n_per_m (N/m, complex), in phase
+    everywhere (e.g. a wind lift ``0.5 rho v^2 D C_L``)."""
+
+    amplitude_n_per_m: complex = 1.0
+
+
+def _split(forces):
+    points = tuple(f for f in forces if isinstance(f, PointForce))
+    q = sum((f.amplitude_n_per_m for f in forces if isinstance(f, DistributedForce)), 0.0)
+    return points, q
+
+
 def _solve(span, lay, omega, eta, forces):
-    k = global_stiffness(span, lay, omega, loss_factor=eta)
-    f = np.zeros(omega.shape + (lay.n_dofs,), dtype=complex)
-    for force in forces:
-        f[..., 2 * lay.node_of(force.position_m)] += force.amplitude_n
-    return np.linalg.solve(k, f[..., None])[..., 0]
+    """Nodal solution ``(F, n)`` and the particular displacement ``(F,)`` (m)."""
+    points, q = _split(forces)
+    w = omega.reshape(1, -1)
+    sol = _batch.solve(span.conductor, span.tension_n, lay.positions_m[None, :],
+                       np.asarray(lay.damper_nodes, dtype=np.int64)[None, :],
+                       damper_blocks(span, w), w, np.reshape(eta, (1, -1)),
+                       point_loads=[(lay.node_of(f.position_m), f.amplitude_n) for f in points],
+                       distributed_n_per_m=q if q != 0.0 else None)
+    return sol.nodal[0], np.broadcast_to(sol.particular[0], omega.shape).copy()
 
 
 def _conductor_wavenumbers(span, omega, eta):
@@ -53,11 +74,18 @@ def _conductor_wavenumbers(span, omega, eta):
     return al, be, ei
 
 
-def _antinode(span, lay, omega, eta, nodal):
+def _homogeneous(nodal, particular):
+    d = np.array(nodal, dtype=complex, copy=True)
+    d[..., 0::2] -= np.asarray(particular)[..., None]
+    return d
+
+
+def _antinode(span, lay, omega, eta, nodal, particular):
     al, be, _ = _conductor_wavenumbers(span, omega, eta)
+    d = _homogeneous(nodal, particular)
     env = np.zeros(omega.shape)
     for s, length in enumerate(lay.segment_lengths_m):
-        env = np.maximum(env, segment_envelope(length, al, be, nodal[..., 2 * s : 2 * s + 4]))
+        env = np.maximum(env, segment_envelope(length, al, be, d[..., 2 * s : 2 * s + 4]))
     return env
 
 
@@ -67,17 +95,19 @@ class HarmonicResponse:
 
     frequency_hz: ``(F,)``. nodal: ``(F, n)`` nodal (w m, theta rad). loss_factor: conductor
     eta = 2 zeta used at each frequency. iterations / converged: of the damping fixed point.
+    particular: ``(F,)`` constant particular displacement of a distributed load (m; 0 if none).
     """
 
     span: Span
     layout: Layout
-    forces: tuple[PointForce, ...]
+    forces: tuple
     frequency_hz: np.ndarray
     nodal: np.ndarray
     loss_factor: np.ndarray
     iterations: np.ndarray
     converged: np.ndarray
     damping: DampingLaw
+    particular: np.ndarray
 
     @property
     def omega(self) -> np.ndarray:
@@ -89,8 +119,10 @@ class HarmonicResponse:
 
     def displacement(self, x_m, derivative: int = 0) -> np.ndarray:
         """Conductor displacement (m) or its x-derivative at x_m (m), ``(F, P)`` complex."""
-        return field_at(self.span, self.layout, self.omega, self.nodal, x_m,
-                        loss_factor=self.loss_factor, derivatives=(derivative,))[0]
+        out = field_at(self.span, self.layout, self.omega,
+                       _homogeneous(self.nodal, self.particular), x_m,
+                       loss_factor=self.loss_factor, derivatives=(derivative,))[0]
+        return out + self.particular[:, None] if derivative == 0 else out
 
     @property
     def support_slopes_rad(self) -> np.ndarray:
@@ -100,7 +132,8 @@ class HarmonicResponse:
     @property
     def antinode_amplitude_m(self) -> np.ndarray:
         """``(F,)`` largest free-loop antinode amplitude along the span (zero-to-peak), m."""
-        return _antinode(self.span, self.layout, self.omega, self.loss_factor, self.nodal)
+        return _antinode(self.span, self.layout, self.omega, self.loss_factor, self.nodal,
+                         self.particular)
 
     def clamp_dofs(self, damper_index: int) -> np.ndarray:
         """``(F, 2)`` complex clamp displacement (m) and conductor slope (rad) at a damper."""
@@ -133,9 +166,17 @@ class HarmonicResponse:
     def input_power_w(self) -> np.ndarray:
         """``(F,)`` mean power the forces put in, W."""
         total = np.zeros(self.frequency_hz.shape)
-        for force in self.forces:
+        points, q = _split(self.forces)
+        for force in points:
             w = self.nodal[:, 2 * self.layout.node_of(force.position_m)]
             total += 0.5 * self.omega * np.imag(force.amplitude_n * np.conj(w))
+        if q != 0.0:
+            al, be, _ = _conductor_wavenumbers(self.span, self.omega, self.loss_factor)
+            d = _homogeneous(self.nodal, self.particular)
+            integral = self.particular * self.span.length_m
+            for s, length in enumerate(self.layout.segment_lengths_m):
+                integral = integral + segment_integral(length, al, be, d[:, 2 * s : 2 * s + 4])
+            total += 0.5 * self.omega * np.imag(q * np.conj(integral))
         return total
 
     @property
@@ -143,8 +184,9 @@ class HarmonicResponse:
         """``(F,)`` mean power dissipated by conductor self-damping, W."""
         al, be, ei = _conductor_wavenumbers(self.span, self.omega, self.loss_factor)
         total = np.zeros(self.frequency_hz.shape)
+        d = _homogeneous(self.nodal, self.particular)
         for s, length in enumerate(self.layout.segment_lengths_m):
-            q = self.nodal[:, 2 * s : 2 * s + 4]
+            q = d[:, 2 * s : 2 * s + 4]
             k = segment_stiffness(length, al, be, ei)
             total += 0.5 * self.omega * np.einsum("fi,fij,fj->f", np.conj(q), k.imag, q).real
         return total
@@ -186,8 +228,9 @@ class HarmonicResponse:
         node = lay.damper_nodes[damper_index]
         al, be, _ = _conductor_wavenumbers(self.span, self.omega, self.loss_factor)
         curv = []
+        dh = _homogeneous(self.nodal, self.particular)
         for s, xloc in ((node - 1, lay.segment_lengths_m[node - 1]), (node, 0.0)):
-            d = self.nodal[:, 2 * s : 2 * s + 4]
+            d = dh[:, 2 * s : 2 * s + 4]
             curv.append(segment_field(lay.segment_lengths_m[s], al, be, d, np.array([xloc]),
                                       (2,))[0][:, 0])
         return _strain.curvature_strain(np.maximum(np.abs(curv[0]), np.abs(curv[1])),
@@ -199,15 +242,16 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
                       require_convergence: bool = True) -> HarmonicResponse:
     """Exact steady response to harmonic point forces at each frequency.
 
-    frequency_hz: forcing frequencies, Hz (> 0). forces: PointForce or a sequence of them (all
-    at the same frequency). damping: conductor damping law (default: the span's).
+    frequency_hz: forcing frequencies, Hz (> 0). forces: PointForce / DistributedForce or a
+    sequence of them (all at the same frequency). damping: conductor damping law (default: the span's).
     tolerance: relative change of zeta that ends the fixed-point iteration.
     require_convergence: raise NonConvergenceError if any frequency did not converge.
     """
-    if isinstance(forces, PointForce):
+    if isinstance(forces, (PointForce, DistributedForce)):
         forces = (forces,)
     forces = tuple(forces)
-    for force in forces:
+    points, _ = _split(forces)
+    for force in points:
         if not 0.0 < force.position_m < span.length_m:
             raise ValueError(f"force position {force.position_m} m must lie inside the span "
                              f"(0, {span.length_m}) m")
@@ -215,13 +259,13 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
     if np.any(~np.isfinite(f_hz)) or np.any(f_hz <= 0):
         raise ValueError("frequencies must be finite and > 0 Hz")
     law = span.conductor_damping if damping is None else damping
-    lay = layout(span, [force.position_m for force in forces])
+    lay = layout(span, [force.position_m for force in points])
     omega = TWO_PI * f_hz
     d, t = span.conductor.diameter_m, span.tension_n
     iters = np.ones(f_hz.shape, dtype=np.int64)
     if not law.amplitude_dependent:
         eta = 2.0 * law.damping_ratio(f_hz, np.ones_like(f_hz), t)
-        nodal = _solve(span, lay, omega, eta, forces)
+        nodal, wp = _solve(span, lay, omega, eta, forces)
         converged = np.ones(f_hz.shape, dtype=bool)
     else:
         zeta = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), t)  # start at Y = 0.1 D
@@ -230,9 +274,9 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
         converged = np.zeros(f_hz.shape, dtype=bool)
         for it in range(1, max_iterations + 1):
             idx = np.flatnonzero(active)
-            sol = _solve(span, lay, omega[idx], 2.0 * zeta[idx], forces)
+            sol, wp_i = _solve(span, lay, omega[idx], 2.0 * zeta[idx], forces)
             nodal[idx] = sol
-            y_pp = 2.0 * _antinode(span, lay, omega[idx], 2.0 * zeta[idx], sol) / d
+            y_pp = 2.0 * _antinode(span, lay, omega[idx], 2.0 * zeta[idx], sol, wp_i) / d
             new = law.damping_ratio(f_hz[idx], np.maximum(y_pp, 1e-12), t)
             done = np.abs(new - zeta[idx]) <= tolerance * np.abs(new)
             zeta[idx] = new
@@ -242,7 +286,7 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
             if not active.any():
                 break
         # the last update changed zeta: re-solve so nodal and zeta agree
-        nodal = _solve(span, lay, omega, 2.0 * zeta, forces)
+        nodal, wp = _solve(span, lay, omega, 2.0 * zeta, forces)
         eta = 2.0 * zeta
         if require_convergence and not converged.all():
             bad = f_hz[~converged]
@@ -251,4 +295,4 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
     if not np.all(np.isfinite(nodal)):
         raise FloatingPointError("non-finite response (undamped resonance or singular system)")
     return HarmonicResponse(span, lay, forces, f_hz, nodal, np.broadcast_to(eta, f_hz.shape),
-                            iters, converged, law)
+                            iters, converged, law, wp)

@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sbopt.physics.beam import clamped_clamped_count, segment_stiffness, wavenumbers
+from sbopt.physics.batch import assemble
+from sbopt.physics.beam import clamped_clamped_count, wavenumbers
 from sbopt.physics.conductor import Conductor
 from sbopt.physics.dampers import Damper
 from sbopt.physics.damping import ConstantDamping, DampingLaw
 
-__all__ = ["Span", "Layout", "layout", "global_stiffness", "eigenvalue_count"]
+__all__ = ["Span", "Layout", "layout", "global_stiffness", "damper_blocks", "eigenvalue_count"]
 
 
 @dataclass(frozen=True)
@@ -84,17 +85,18 @@ def layout(span: Span, extra_positions_m=()) -> Layout:
     return Layout(pos, nodes)
 
 
-def _conductor_params(span: Span, omega, loss_factor):
-    eta = np.broadcast_to(np.asarray(loss_factor, dtype=float), np.shape(omega))
-    c = span.conductor
-    t = span.tension_n * (1.0 + 1j * eta)
-    ei = c.bending_stiffness_n_m2 * (1.0 + 1j * eta)
-    alpha, beta = wavenumbers(omega, t, ei, c.mass_per_length_kg_m)
-    return alpha, beta, ei
+def damper_blocks(span: Span, omega, undamped=False):
+    """``omega.shape + (n_dampers, 2, 2)`` condensed clamp stiffnesses of the span's dampers."""
+    omega = np.asarray(omega, dtype=float)
+    blocks = [d.clamp_stiffness(omega, span.inboard_sign(d), undamped=undamped)
+              for d in span.dampers]
+    if not blocks:
+        return np.zeros(omega.shape + (0, 2, 2), dtype=complex)
+    return np.stack(blocks, axis=-3)
 
 
 def global_stiffness(span: Span, lay: Layout, omega, loss_factor=0.0, undamped=False):
-    """Global dynamic stiffness ``(..., n, n)`` complex for circular frequencies omega (rad/s).
+    """Global dynamic stiffness ``omega.shape + (n, n)`` complex; omega in rad/s.
 
     loss_factor: conductor loss factor eta = 2 zeta, scalar or shaped like omega.
     undamped: drop all damping (conductor and dampers), for free vibration.
@@ -102,21 +104,12 @@ def global_stiffness(span: Span, lay: Layout, omega, loss_factor=0.0, undamped=F
     omega = np.asarray(omega, dtype=float)
     if undamped:
         loss_factor = 0.0
-    alpha, beta, ei = _conductor_params(span, omega, loss_factor)
-    n = lay.n_dofs
-    k = np.zeros(omega.shape + (n, n), dtype=complex)
-    for s, length in enumerate(lay.segment_lengths_m):
-        k[..., 2 * s : 2 * s + 4, 2 * s : 2 * s + 4] += segment_stiffness(length, alpha, beta, ei)
-    for damper, node in zip(span.dampers, lay.damper_nodes):
-        i = 2 * node
-        k[..., i : i + 2, i : i + 2] += damper.clamp_stiffness(
-            omega, span.inboard_sign(damper), undamped=undamped
-        )
-    for w in (0, n - 2):  # pinned supports: decouple the displacement dof
-        k[..., w, :] = 0.0
-        k[..., :, w] = 0.0
-        k[..., w, w] = 1.0
-    return k
+    flat = omega.reshape(1, -1)
+    eta = np.broadcast_to(np.asarray(loss_factor, dtype=float), omega.shape).reshape(1, -1)
+    k, _, _ = assemble(span.conductor, span.tension_n, lay.positions_m[None, :],
+                       np.asarray(lay.damper_nodes, dtype=np.int64)[None, :],
+                       damper_blocks(span, flat, undamped), flat, eta)
+    return k[0].reshape(omega.shape + k.shape[-2:])
 
 
 def eigenvalue_count(span: Span, lay: Layout, omega):

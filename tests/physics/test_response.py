@@ -239,3 +239,36 @@ def test_clamp_jumps_equal_the_damper_force_and_moment():
     assert np.allclose(ei * (w2[0] - w2[1]), -moment, rtol=1e-5)
     strain = 0.5 * DRAKE.diameter_m * np.maximum(np.abs(w2[0]), np.abs(w2[1]))
     assert np.allclose(r.damper_clamp_strain(0), strain, rtol=1e-6)
+
+
+def test_distributed_load_matches_closed_form_series():
+    """Uniform load q on a bare pinned span: modal force q L (1 - cos n pi) / (n pi)."""
+    from sbopt.physics.response import DistributedForce
+
+    length, tension, zeta, q = 50.0, 27840.0, 0.003, 2.5
+    span = Span(DRAKE, length, tension, (), ConstantDamping(zeta))
+    f = np.array([4.1, 13.2, 31.0])
+    x = np.array([3.0, 25.0, 41.7])
+    r = harmonic_response(span, f, DistributedForce(q))
+    n = np.arange(1, 20001)[:, None]
+    wn = 2 * np.pi * bare_span_frequencies_hz(DRAKE, length, tension, n[:, 0])[:, None]
+    den = wn**2 * (1 + 2j * zeta) - (2 * np.pi * f[None, :]) ** 2
+    modal_force = q * length * (1 - np.cos(n * np.pi)) / (n * np.pi)
+    series = (2 / (M * length)) * np.einsum("nf,np->fp", modal_force / den,
+                                            np.sin(n * np.pi * x[None, :] / length))
+    assert np.max(np.abs(r.displacement(x) - series) / np.abs(series).max(axis=1,
+                                                                        keepdims=True)) < 1e-6
+
+
+def test_distributed_load_power_balance_with_dampers():
+    from sbopt.physics.response import DistributedForce
+
+    span = Span(DRAKE, 120.0, 27840.0, (thesis_damper(2.0), chapter3_damper(117.0, 30.0)),
+                ConstantDamping(0.006))
+    f = np.linspace(8.0, 40.0, 6)
+    r = harmonic_response(span, f, [DistributedForce(1.3), PointForce(50.0, 3.0)])
+    p_in = r.input_power_w
+    p_out = (_conductor_dissipation_by_quadrature(r) + _damper_dissipation_by_quadrature(r, 0)
+             + _damper_dissipation_by_quadrature(r, 1))
+    assert np.allclose(p_out, p_in, rtol=1e-6)
+    assert np.allclose(r.displacement([0.0, 120.0]), 0.0, atol=1e-15)  # pinned supports

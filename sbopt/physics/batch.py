@@ -1,0 +1,153 @@
+"""Batched exact solution: many candidate layouts (B) at many frequencies (F) in one call.
+
+The single-span functions of :mod:`sbopt.physics.span` and :mod:`sbopt.physics.response` are the
+``B = 1`` case of :func:`assemble`. A batch shares the conductor, span length and tension and the
+number of nodes; node positions, damper nodes and damper clamp stiffnesses vary per candidate.
+
+Shapes: positions_m ``(B, N)`` ascending with ``0`` first and ``L`` last; damper_nodes ``(B, nd)``
+node indices; damper_blocks ``(B or 1, F, nd, 2, 2)`` condensed clamp stiffnesses; omega
+``(B or 1, F)`` rad/s; loss_factor broadcastable to omega.
+
+A uniform distributed load ``q`` (N/m, complex) on the whole span is exact: the particular
+solution ``w_p = -q / (m omega^2)`` is constant, so each segment contributes the equivalent nodal
+load ``K_e [w_p, 0, w_p, 0]`` and its field is the homogeneous one of ``d - d_p`` plus ``w_p``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbopt.physics.beam import segment_envelope, segment_stiffness, wavenumbers
+from sbopt.physics.conductor import Conductor
+
+__all__ = ["assemble", "solve", "BatchSolution"]
+
+
+def conductor_wavenumbers(conductor: Conductor, tension_n, omega, loss_factor):
+    """``alpha, beta`` (1/m) and complex EI (N m^2) with loss factor eta on T and EI."""
+    eta = np.broadcast_to(np.asarray(loss_factor, dtype=float), np.shape(omega))
+    t = tension_n * (1.0 + 1j * eta)
+    ei = conductor.bending_stiffness_n_m2 * (1.0 + 1j * eta)
+    alpha, beta = wavenumbers(omega, t, ei, conductor.mass_per_length_kg_m)
+    return alpha, beta, ei
+
+
+def assemble(conductor: Conductor, tension_n: float, positions_m, damper_nodes, damper_blocks,
+             omega, loss_factor):
+    """Global dynamic stiffness ``(B, F, 2N, 2N)`` and segment stiffnesses ``(B, F, N-1, 4, 4)``."""
+    positions_m = np.asarray(positions_m, dtype=float)
+    omega = np.asarray(omega, dtype=float)
+    b, n = positions_m.shape
+    f = omega.shape[-1]
+    alpha, beta, ei = conductor_wavenumbers(conductor, tension_n, omega, loss_factor)
+    lengths = np.diff(positions_m, axis=-1)
+    seg = segment_stiffness(lengths[:, None, :], alpha[..., None], beta[..., None], ei[..., None])
+    seg = np.broadcast_to(seg, (b, f, n - 1, 4, 4))
+    k = np.zeros((b, f, 2 * n, 2 * n), dtype=complex)
+    for s in range(n - 1):
+        k[:, :, 2 * s : 2 * s + 4, 2 * s : 2 * s + 4] += seg[:, :, s]
+    nodes = np.asarray(damper_nodes, dtype=np.int64).reshape(b, -1)
+    if nodes.shape[1]:
+        blocks = np.broadcast_to(damper_blocks, (b, f) + np.shape(damper_blocks)[2:])
+        rows = np.arange(b)
+        for j in range(nodes.shape[1]):
+            i = 2 * nodes[:, j]
+            for p in (0, 1):
+                for q in (0, 1):
+                    k[rows, :, i + p, i + q] += blocks[:, :, j, p, q]
+    for w in (0, 2 * n - 2):  # pinned supports: decouple the displacement dof
+        k[..., w, :] = 0.0
+        k[..., :, w] = 0.0
+        k[..., w, w] = 1.0
+    return k, seg, (alpha, beta, ei, lengths)
+
+
+def particular_displacement(conductor: Conductor, omega, load_n_per_m):
+    """Constant particular solution ``-q / (m omega^2)`` (m) of a uniform load q (N/m)."""
+    return -np.asarray(load_n_per_m) / (conductor.mass_per_length_kg_m * np.asarray(omega) ** 2)
+
+
+@dataclass(frozen=True)
+class BatchSolution:
+    """Nodal solution of a batch and the quantities objectives are made of.
+
+    nodal: ``(B, F, 2N)`` (w m, theta rad). particular: ``(B or 1, F)`` constant w_p, m.
+    """
+
+    nodal: np.ndarray
+    seg: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    ei: np.ndarray
+    lengths: np.ndarray
+    particular: np.ndarray
+
+    def segment_dofs(self, s):
+        """Homogeneous nodal dofs ``(B, F, 4)`` of segment s (int or ``(B,)`` array)."""
+        s = np.broadcast_to(np.asarray(s), (self.nodal.shape[0],))
+        idx = 2 * s[:, None] + np.arange(4)[None, :]
+        d = np.take_along_axis(self.nodal, idx[:, None, :].repeat(self.nodal.shape[1], 1), -1)
+        d = d.copy()
+        d[..., 0] -= self.particular
+        d[..., 2] -= self.particular
+        return d
+
+    @property
+    def support_slopes_rad(self):
+        """``(B, F, 2)`` complex slope at x = 0 and x = L."""
+        return self.nodal[..., [1, self.nodal.shape[-1] - 1]]
+
+    def node_displacement(self, node):
+        """``(B, F)`` complex displacement (m) at node (``(B,)`` indices)."""
+        node = np.broadcast_to(np.asarray(node), (self.nodal.shape[0],))
+        return self.nodal[np.arange(node.size), :, 2 * node]
+
+    def node_curvature(self, node):
+        """``(B, F)`` largest |w''| (1/m) of the two sides of an interior node (``(B,)``)."""
+        node = np.broadcast_to(np.asarray(node), (self.nodal.shape[0],))
+        rows = np.arange(node.size)
+        left = self.seg[rows, :, node - 1]
+        right = self.seg[rows, :, node]
+        q_left = np.einsum("bfj,bfj->bf", left[..., 3, :], self.segment_dofs(node - 1))
+        q_right = np.einsum("bfj,bfj->bf", right[..., 1, :], self.segment_dofs(node))
+        ei = np.broadcast_to(self.ei, q_left.shape)
+        return np.maximum(np.abs(q_left / ei), np.abs(q_right / ei))
+
+    @property
+    def antinode_amplitude_m(self):
+        """``(B, F)`` largest free-loop antinode amplitude along the span, m."""
+        env = np.zeros(self.nodal.shape[:2])
+        for s in range(self.lengths.shape[1]):
+            env = np.maximum(env, segment_envelope(self.lengths[:, s, None], self.alpha,
+                                                   self.beta, self.segment_dofs(s)))
+        return env
+
+
+def solve(conductor: Conductor, tension_n: float, positions_m, damper_nodes, damper_blocks,
+          omega, loss_factor, point_loads=(), distributed_n_per_m=None) -> BatchSolution:
+    """Solve a batch for point loads and/or a uniform distributed load.
+
+    point_loads: sequence of ``(node, amplitude_n)``, node ``(B,)`` indices or int, amplitude
+    broadcastable to ``(B or 1, F)`` (N). distributed_n_per_m: broadcastable to omega, N/m.
+    """
+    k, seg, (alpha, beta, ei, lengths) = assemble(conductor, tension_n, positions_m,
+                                                  damper_nodes, damper_blocks, omega, loss_factor)
+    b, f, n = k.shape[0], k.shape[1], k.shape[-1]
+    load = np.zeros((b, f, n), dtype=complex)
+    rows = np.arange(b)
+    for node, amp in point_loads:
+        node = np.broadcast_to(np.asarray(node), (b,))
+        load[rows, :, 2 * node] += np.broadcast_to(amp, (b, f))
+    wp = np.zeros((1, 1))
+    if distributed_n_per_m is not None:
+        wp = particular_displacement(conductor, omega, distributed_n_per_m)
+        dp_col = np.zeros((4,))
+        dp_col[[0, 2]] = 1.0
+        for s in range(seg.shape[2]):
+            load[..., 2 * s : 2 * s + 4] += (seg[:, :, s] @ dp_col) * wp[..., None]
+        load[..., 0] = 0.0  # the supports take their share
+        load[..., n - 2] = 0.0
+    nodal = np.linalg.solve(k, load[..., None])[..., 0]
+    return BatchSolution(nodal, seg, alpha, beta, ei, lengths, np.broadcast_to(wp, (b, f)))
