@@ -27,7 +27,9 @@ __all__ = ["assemble", "solve", "BatchSolution"]
 
 def conductor_wavenumbers(conductor: Conductor, tension_n, omega, loss_factor):
     """``alpha, beta`` (1/m) and complex EI (N m^2) with loss factor eta on T and EI."""
-    eta = np.broadcast_to(np.asarray(loss_factor, dtype=float), np.shape(omega))
+    eta = np.asarray(loss_factor, dtype=float)
+    shape = np.broadcast_shapes(np.shape(omega), eta.shape)
+    eta, omega = np.broadcast_to(eta, shape), np.broadcast_to(omega, shape)
     t = tension_n * (1.0 + 1j * eta)
     ei = conductor.bending_stiffness_n_m2 * (1.0 + 1j * eta)
     alpha, beta = wavenumbers(omega, t, ei, conductor.mass_per_length_kg_m)

@@ -1,0 +1,104 @@
+"""NSGA-II (pymoo) over mixed variables: continuous positions, binary orientations, an integer
+damper count. The whole population is evaluated in batches; a joblib ``Parallel`` passed at the
+call site spreads the batches over processes."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2, binary_tournament
+from pymoo.core.callback import Callback
+from pymoo.core.mixed import (MixedVariableDuplicateElimination, MixedVariableMating,
+                              MixedVariableSampling)
+from pymoo.core.problem import Problem
+from pymoo.core.variable import Binary, Integer, Real
+from pymoo.operators.selection.tournament import TournamentSelection
+from pymoo.optimize import minimize
+
+from sbopt.problems.design_space import evaluate_designs, variables
+from sbopt.problems.placement import PlacementProblem
+from sbopt.solvers.result import InfeasibleProblemError, OptimisationResult
+from sbopt.solvers.settings import SolverSettings
+
+__all__ = ["run_nsga2"]
+
+
+def _clean(design: dict) -> dict:
+    out = {}
+    for k, v in design.items():
+        out[k] = bool(v) if isinstance(v, (bool, np.bool_)) else (
+            int(v) if isinstance(v, (int, np.integer)) else float(v))
+    return out
+
+
+class _PymooAdapter(Problem):
+    """pymoo's view of a placement problem (solver side; the problem itself holds no runner)."""
+
+    def __init__(self, problem: PlacementProblem, parallel=None, n_chunks=1):
+        spec = {}
+        for v in variables(problem):
+            if v.kind == "real":
+                spec[v.name] = Real(bounds=v.bounds)
+            elif v.kind == "binary":
+                spec[v.name] = Binary()
+            else:
+                spec[v.name] = Integer(bounds=tuple(int(b) for b in v.bounds))
+        super().__init__(vars=spec, n_obj=len(problem.objectives),
+                         n_ieq_constr=len(problem.constraints) + 1)
+        self.problem, self.parallel, self.n_chunks = problem, parallel, n_chunks
+        self.n_layouts = 0
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        designs = [_clean(x) for x in X]
+        ev = evaluate_designs(self.problem, designs, self.parallel, self.n_chunks)
+        self.n_layouts += len(designs)
+        out["F"] = ev.objectives
+        out["G"] = ev.constraints
+
+
+class _History(Callback):
+    def __init__(self, progress):
+        super().__init__()
+        self.rows, self.progress = [], progress
+
+    def notify(self, algorithm):
+        f = algorithm.opt.get("F")
+        cv = algorithm.opt.get("CV")
+        row = {"generation": int(algorithm.n_gen), "evaluations": int(algorithm.evaluator.n_eval),
+               "front_size": int(len(f)), "feasible": bool(np.all(cv <= 0))}
+        for i, name in enumerate(algorithm.problem.problem.objectives):
+            row[f"best_{name}"] = float(np.min(f[:, i]))
+        self.rows.append(row)
+        if self.progress is not None:
+            self.progress(row)
+
+
+def run_nsga2(problem: PlacementProblem, settings: SolverSettings, parallel=None,
+              n_chunks: int = 1, progress=None) -> OptimisationResult:
+    """Pareto set of a placement problem. progress: callable(row) after each generation."""
+    adapter = _PymooAdapter(problem, parallel, n_chunks)
+    dup = MixedVariableDuplicateElimination()
+    algorithm = NSGA2(pop_size=settings.population, sampling=MixedVariableSampling(),
+                      mating=MixedVariableMating(
+                          selection=TournamentSelection(func_comp=binary_tournament),
+                          eliminate_duplicates=dup),
+                      eliminate_duplicates=dup)
+    hist = _History(progress)
+    t0 = time.perf_counter()
+    res = minimize(adapter, algorithm, ("n_gen", settings.generations), seed=settings.seed,
+                   callback=hist, verbose=False, save_history=False)
+    elapsed = time.perf_counter() - t0
+    opt = res.opt
+    cv = opt.get("CV")[:, 0]
+    if not np.all(cv <= 0):
+        raise InfeasibleProblemError(
+            f"no feasible layout after {settings.generations} generations; the least "
+            f"violation is {float(np.min(cv)):.4g} (constraints: "
+            f"{', '.join(f'{n} <= {v:g}' for n, v in problem.constraints) or 'geometry only'})")
+    designs = [_clean(x) for x in opt.get("X")]
+    order = np.argsort(opt.get("F")[:, 0], kind="stable")
+    designs = [designs[i] for i in order]
+    ev = evaluate_designs(problem, designs)
+    return OptimisationResult("nsga2", designs, ev.objectives, ev.constraints, ev.metrics,
+                              hist.rows, adapter.n_layouts, elapsed, settings.seed)
