@@ -122,6 +122,61 @@ def _cmd_response(args) -> int:
     return 0
 
 
+def _cmd_optimise(args) -> int:
+    import time
+
+    from sbopt.io.problem_file import load_problem
+    from sbopt.run.optimise import optimise, summary, write_run
+    from sbopt.store.results import RunExistsError, RunFolder
+
+    started = time.time()
+    pf = load_problem(args.problem)
+    if args.jobs < 1:
+        raise UsageError("--jobs must be >= 1")
+    folder = RunFolder(args.out)
+    try:
+        folder.prepare(overwrite=args.overwrite)
+    except RunExistsError as exc:
+        raise UsageError(str(exc)) from None
+    bar = None
+    progress = None
+    if pf.solver.algorithm == "nsga2":
+        from tqdm import tqdm
+
+        bar = tqdm(total=pf.solver.generations, desc=f"NSGA-II {pf.problem.name}",
+                   unit="gen", file=sys.stderr, disable=None)
+
+        def progress(row):
+            bar.update(1)
+            best = {k[5:]: f"{v:.4g}" for k, v in row.items() if k.startswith("best_")}
+            bar.set_postfix(best, refresh=False)
+
+    try:
+        if args.jobs > 1:
+            from joblib import Parallel
+
+            with Parallel(n_jobs=args.jobs) as parallel:
+                result, front, base = optimise(pf, parallel, args.jobs, progress)
+        else:
+            result, front, base = optimise(pf, None, 1, progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    write_run(folder, pf, result, front, base, started)
+    if args.json:
+        sys.stdout.write(json.dumps(summary(pf, front, base)) + "\n")
+        return 0
+    cols = ["positions_m", "orientations", *pf.problem.objectives, "feasible"]
+    print(f"# {pf.problem.name}: {len(front)} design(s) from {result.algorithm}, "
+          f"{result.n_evaluations} layouts evaluated in {result.elapsed_s:.1f} s; "
+          f"written to {folder.path}")
+    print(front[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print("\n# baselines (rules of thumb), same objectives")
+    print(base[["name", "positions_m", "orientations", *pf.problem.objectives,
+                "feasible"]].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sbopt", description="Stockbridge damper placement: "
                                 "exact span model, optimisation and reports.")
@@ -155,6 +210,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--format", choices=("table", "csv", "json"), default="table")
     r.add_argument("--output", help="write to this file (atomically) instead of stdout")
     r.set_defaults(run=_cmd_response)
+
+    o = sub.add_parser("optimise", aliases=["optimize"],
+                       help="optimise damper placement (NSGA-II front or SLSQP optimum)")
+    o.add_argument("problem", help="problem file (TOML)")
+    o.add_argument("--out", required=True, help="run folder to write, e.g. results/NAME")
+    o.add_argument("--json", action="store_true",
+                   help="print one JSON object with the front and the baselines")
+    o.add_argument("--jobs", type=int, default=1, help="worker processes (joblib), default 1")
+    o.add_argument("--overwrite", action="store_true", help="replace a finished run in --out")
+    o.set_defaults(run=_cmd_optimise)
     return p
 
 
@@ -169,7 +234,7 @@ def main(argv=None) -> int:
     except UsageError as exc:
         print(f"sbopt {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except NonConvergenceError as exc:
+    except (NonConvergenceError, FloatingPointError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
 

@@ -24,7 +24,8 @@ from sbopt.physics.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
 from sbopt.physics.damping import ConstantDamping, ThesisSelfDamping
 from sbopt.physics.span import Span
 
-__all__ = ["SpanFileError", "load_span", "parse_span", "span_to_dict", "SPAN_TABLES"]
+__all__ = ["SpanFileError", "load_span", "parse_span", "parse_damper_type", "span_to_dict",
+           "SPAN_TABLES"]
 
 SPAN_TABLES = ("conductor", "span", "conductor_damping", "dampers")
 
@@ -114,11 +115,16 @@ def _arm(r: _Reader, data, path, ei, mm):
     )
 
 
-def _damper(r: _Reader, data, path, length):
+def _damper(r: _Reader, data, path, length, template=False):
     if not isinstance(data, dict):
         r.fail(path.rstrip("."), "each [[dampers]] entry must be a table")
     model = r.string(data, "model", path, required=True, choices=("double-beam", "lumped"))
-    pos = r.number(data, "position", path, "m")
+    if template:  # a damper type to place: no position
+        if "position" in data:
+            r.fail(f"{path}position", "a damper type to place has no position; remove it")
+        pos = 0.5 * length
+    else:
+        pos = r.number(data, "position", path, "m")
     if not 0.0 < pos < length:
         r.fail(f"{path}position", f"the clamp must lie inside the span, 0 < position < "
                f"{length:g} m; got {pos:g} m")
@@ -159,6 +165,19 @@ def _extent(damper, length):
             damper.position_m + plus.messenger_length_m)
 
 
+def _damping_law(r: _Reader, dt, path):
+    law = r.string(dt, "law", path, choices=("constant", "thesis-eq-2.8"))
+    if law in (None, "constant"):
+        r.keys(dt, path, {"law", "ratio"})
+        return ConstantDamping(r.number(dt, "ratio", path, "(dimensionless)", required=False,
+                                        default=0.006, strict=False))
+    r.keys(dt, path, {"law", "c", "alpha", "beta", "gamma"})
+    d0 = ThesisSelfDamping()
+    return ThesisSelfDamping(*(r.number(dt, k, path, "(see thesis Eq 2.8)", required=False,
+                                        default=getattr(d0, k), strict=False)
+                               for k in ("c", "alpha", "beta", "gamma")))
+
+
 def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=()) -> Span:
     """Build a Span from parsed TOML/JSON tables; raises SpanFileError on any problem.
 
@@ -191,19 +210,8 @@ def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=()) -
     if rts is not None and tension >= rts:
         r.fail("span.tension", f"{tension:g} N is not below the conductor's rated tensile "
                f"strength {rts:g} N; lower the tension (typical: 15-25 % RTS)")
-    dt = r.table(data, "conductor_damping", "", required=False)
-    law = r.string(dt, "law", "conductor_damping.", choices=("constant", "thesis-eq-2.8"))
-    if law in (None, "constant"):
-        r.keys(dt, "conductor_damping.", {"law", "ratio"})
-        damping = ConstantDamping(r.number(dt, "ratio", "conductor_damping.", "(dimensionless)",
-                                           required=False, default=0.006, strict=False))
-    else:
-        r.keys(dt, "conductor_damping.", {"law", "c", "alpha", "beta", "gamma"})
-        d0 = ThesisSelfDamping()
-        damping = ThesisSelfDamping(*(
-            r.number(dt, k, "conductor_damping.", "(see thesis Eq 2.8)", required=False,
-                     default=getattr(d0, k), strict=False)
-            for k in ("c", "alpha", "beta", "gamma")))
+    damping = _damping_law(r, r.table(data, "conductor_damping", "", required=False),
+                           "conductor_damping.")
     raw = data.get("dampers", [])
     if not isinstance(raw, list):
         r.fail("dampers", "must be an array of tables, written [[dampers]]")
@@ -222,6 +230,11 @@ def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=()) -
             r.fail(f"dampers[{b}].position", f"overlaps dampers[{a}] (occupies "
                    f"{lo_a:g}-{hi_a:g} m, this one {lo_b:g}-{hi_b:g} m); separate them")
     return Span(conductor, length, tension, dampers, damping)
+
+
+def parse_damper_type(data, source: str, path: str, length_m: float):
+    """A damper type (span-file damper keys without position) for placement problems."""
+    return _damper(_Reader(source), data, path, length_m, template=True)
 
 
 def load_span(path) -> Span:

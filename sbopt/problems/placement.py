@@ -221,6 +221,8 @@ def _geometry_violation(problem, pos, flips):
     """Largest violation (m) of: arms past the support, spacing between dampers at one end."""
     b, k = pos.shape
     worst = np.full(b, -np.inf)
+    if k == 0:
+        return worst
     out_reach = np.empty((b, k))
     in_reach = np.empty((b, k))
     for f in (0, 1):
@@ -451,11 +453,8 @@ def evaluate_layouts(problem: PlacementProblem, layouts: Layouts, metrics=None,
     for name, val in out.items():
         if not np.all(np.isfinite(val)):
             raise NaNObjectiveError(f"metric {name} is not finite for some layouts")
-    pos = np.concatenate([layouts.end_a_m, layouts.end_b_m], axis=1)
-    flips = np.concatenate([layouts.flip_a, layouts.flip_b], axis=1)
     geo_a = _geometry_violation(problem, layouts.end_a_m, layouts.flip_a)
     geo_b = _geometry_violation(problem, layouts.end_b_m, layouts.flip_b)
-    del pos, flips
     out["geometry_violation_m"] = np.maximum(geo_a, geo_b)
     return out
 

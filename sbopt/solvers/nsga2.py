@@ -90,11 +90,12 @@ def run_nsga2(problem: PlacementProblem, settings: SolverSettings, parallel=None
                    callback=hist, verbose=False, save_history=False)
     elapsed = time.perf_counter() - t0
     opt = res.opt
-    cv = opt.get("CV")[:, 0]
-    if not np.all(cv <= 0):
+    if opt is None or not np.all(opt.get("CV")[:, 0] <= 0):
+        pop = res.pop if res.pop is not None else algorithm.pop
+        least = float(np.min(pop.get("CV"))) if pop is not None else float("nan")
         raise InfeasibleProblemError(
             f"no feasible layout after {settings.generations} generations; the least "
-            f"violation is {float(np.min(cv)):.4g} (constraints: "
+            f"violation is {least:.4g} (constraints: "
             f"{', '.join(f'{n} <= {v:g}' for n, v in problem.constraints) or 'geometry only'})")
     designs = [_clean(x) for x in opt.get("X")]
     order = np.argsort(opt.get("F")[:, 0], kind="stable")

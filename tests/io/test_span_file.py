@@ -62,7 +62,10 @@ def test_issue_schema_example_parses():
     assert db.messenger_loss_factor == 0.1 and db.clamp_mass_kg == 0.0  # documented defaults
 
 
-@pytest.mark.parametrize("path", sorted(PROBLEMS.glob("*.toml")), ids=lambda p: p.name)
+SPAN_FILES = sorted(p for p in PROBLEMS.glob("*.toml") if "conductor" in tomllib.loads(p.read_text()))
+
+
+@pytest.mark.parametrize("path", SPAN_FILES, ids=lambda p: p.name)
 def test_shipped_span_files_load_and_round_trip(path):
     span = load_span(path)
     assert parse_span(span_to_dict(span)) == span

@@ -1,0 +1,257 @@
+"""Placement problem files (TOML in SI units), parsed into a PlacementProblem and SolverSettings.
+
+Schema (a contract: extend, never rename)::
+
+    name = "..."                          optional
+    span = "other.toml"                   a span file (relative to this file), or the span-file
+                                          tables [conductor], [span], [conductor_damping] inline
+    [damper]                              the damper type to place (span-file damper keys, no
+                                          position); default: the span file's first damper
+    [wind]                                speed_min, speed_max (m/s), strouhal_number,
+                                          design_speeds = {low, medium, high} (m/s),
+                                          [wind.sub_bands] name = [v_min, v_max] (m/s)
+    [excitation]                          kind = "point-force" | "distributed", amplitude (N),
+                                          position (m), amplitude_per_length (N/m),
+                                          lift_coefficient, air_density (kg/m^3),
+                                          [excitation.damping] like [conductor_damping]
+    [design]                              dampers_per_end (int or [min, max]), position_min,
+                                          position_max (m), orientation_variable,
+                                          arrangement = "free" | "symmetric", min_spacing (m),
+                                          loop_length_form = "taut-beam" | "string"
+    [objectives]                          minimise = [...metric names], strain_method,
+                                          grid_factor, peaks_refined
+    [constraints]                         metric = upper limit, ...
+    [solver]                              algorithm = "nsga2" | "slsqp", population, generations,
+                                          seed, starts, ftol, maxiter, objective, aggregate_error
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from sbopt.io.span_file import (SPAN_TABLES, SpanFileError, _damping_law, _Reader, load_span,
+                                parse_damper_type, parse_span)
+from sbopt.problems.placement import Design, Excitation, PlacementProblem, WindBand
+from sbopt.solvers.settings import SolverSettings
+
+__all__ = ["load_problem", "parse_problem", "ProblemFile"]
+
+_TOP = {"name", "span", "damper", "wind", "excitation", "design", "objectives", "constraints",
+        "solver"}
+
+
+class ProblemFile:
+    """A parsed problem file: problem, solver settings, the raw tables and their hash."""
+
+    def __init__(self, problem: PlacementProblem, solver: SolverSettings, raw: dict, digest: str,
+                 source: str):
+        self.problem, self.solver, self.raw, self.digest, self.source = (problem, solver, raw,
+                                                                         digest, source)
+
+
+def _bool(r: _Reader, data, key, path, default):
+    if key not in data:
+        return default
+    if not isinstance(data[key], bool):
+        r.fail(f"{path}{key}", f"must be true or false, got {data[key]!r}")
+    return data[key]
+
+
+def _int(r: _Reader, data, key, path, default, minimum=1):
+    if key not in data:
+        return default
+    v = data[key]
+    if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+        r.fail(f"{path}{key}", f"must be a whole number >= {minimum}, got {v!r}")
+    return v
+
+
+def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) -> ProblemFile:
+    """Validate problem tables; ``span = "file"`` is resolved against base_dir."""
+    r = _Reader(source)
+    if not isinstance(data, dict):
+        r.fail("<root>", "must be a table")
+    r.keys(data, "", _TOP | set(SPAN_TABLES))
+    if "span" in data and isinstance(data["span"], str):
+        for key in ("conductor", "conductor_damping", "dampers"):
+            if key in data:
+                r.fail(key, "give the span either as span = \"file.toml\" or inline, not both")
+        path = Path(base_dir or ".") / data["span"]
+        span = load_span(path)
+    else:
+        span = parse_span({k: v for k, v in data.items() if k in SPAN_TABLES}, source,
+                          extra_tables=())
+    length = span.length_m
+    if "damper" in data:
+        damper = parse_damper_type(r.table(data, "damper", ""), source, "damper.", length)
+    elif span.dampers:
+        damper = span.dampers[0]
+    else:
+        r.fail("damper", "missing: give [damper] (the damper type to place) or a span file "
+               "with a damper")
+
+    w = r.table(data, "wind", "", required=False)
+    r.keys(w, "wind.", {"speed_min", "speed_max", "strouhal_number", "design_speeds",
+                        "sub_bands"})
+    w0 = WindBand()
+    v_min = r.number(w, "speed_min", "wind.", "m/s", required=False, default=w0.speed_min_m_s)
+    v_max = r.number(w, "speed_max", "wind.", "m/s", required=False, default=w0.speed_max_m_s)
+    if v_max <= v_min:
+        r.fail("wind.speed_max", f"must exceed wind.speed_min ({v_min:g} m/s)")
+    ds = w.get("design_speeds", dict(w0.design_speeds_m_s))
+    if not isinstance(ds, dict) or not ds:
+        r.fail("wind.design_speeds", "must be a table of name = speed (m/s)")
+    design_speeds = tuple((k, r.number(ds, k, "wind.design_speeds.", "m/s")) for k in ds)
+    sb = w.get("sub_bands", {n: [a, b] for n, a, b in w0.sub_bands})
+    if not isinstance(sb, dict):
+        r.fail("wind.sub_bands", "must be a table of name = [v_min, v_max] (m/s)")
+    subs = []
+    for k, v in sb.items():
+        if (not isinstance(v, list) or len(v) != 2
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+                or not v_min <= v[0] < v[1] <= v_max):
+            r.fail(f"wind.sub_bands.{k}", f"must be [v_min, v_max] inside [{v_min:g}, "
+                   f"{v_max:g}] m/s with v_min < v_max, got {v!r}")
+        subs.append((k, float(v[0]), float(v[1])))
+    wind = WindBand(v_min, v_max, r.number(w, "strouhal_number", "wind.", "(dimensionless)",
+                                           required=False, default=w0.strouhal_number),
+                    design_speeds, tuple(subs))
+
+    e = r.table(data, "excitation", "", required=False)
+    r.keys(e, "excitation.", {"kind", "amplitude", "position", "amplitude_per_length",
+                              "lift_coefficient", "air_density", "damping"})
+    kind = r.string(e, "kind", "excitation.", choices=("point-force", "distributed")) \
+        or "point-force"
+    e0 = Excitation()
+    pos = r.number(e, "position", "excitation.", "m", required=False)
+    if pos is not None and not 0 < pos < length:
+        r.fail("excitation.position", f"must lie inside the span (0, {length:g}) m")
+    law = (_damping_law(r, r.table(e, "damping", "excitation."), "excitation.damping.")
+           if "damping" in e else span.conductor_damping)
+    excitation = Excitation(
+        kind, r.number(e, "amplitude", "excitation.", "N", required=False,
+                       default=e0.amplitude_n),
+        pos, r.number(e, "amplitude_per_length", "excitation.", "N/m", required=False),
+        r.number(e, "lift_coefficient", "excitation.", "(dimensionless)", required=False,
+                 default=e0.lift_coefficient),
+        r.number(e, "air_density", "excitation.", "kg/m^3", required=False,
+                 default=e0.air_density_kg_m3), law)
+
+    d = r.table(data, "design", "", required=False)
+    r.keys(d, "design.", {"dampers_per_end", "position_min", "position_max",
+                          "orientation_variable", "arrangement", "min_spacing",
+                          "loop_length_form"})
+    count = d.get("dampers_per_end", 1)
+    if isinstance(count, list):
+        if (len(count) != 2 or not all(isinstance(c, int) and not isinstance(c, bool)
+                                       for c in count) or not 1 <= count[0] <= count[1] <= 4):
+            r.fail("design.dampers_per_end", f"must be a count 1-4 or [min, max], got {count!r}")
+        count = (count[0], count[1])
+    else:
+        count = _int(r, d, "dampers_per_end", "design.", 1)
+        if count > 4:
+            r.fail("design.dampers_per_end", "at most 4 dampers per span end")
+    d0 = Design()
+    design = Design(
+        count, r.number(d, "position_min", "design.", "m", required=False,
+                        default=d0.position_min_m),
+        r.number(d, "position_max", "design.", "m", required=False),
+        _bool(r, d, "orientation_variable", "design.", True),
+        r.string(d, "arrangement", "design.", choices=("free", "symmetric")) or "free",
+        r.number(d, "min_spacing", "design.", "m", required=False, default=0.0, strict=False),
+        r.string(d, "loop_length_form", "design.", choices=("taut-beam", "string"))
+        or "taut-beam")
+
+    o = r.table(data, "objectives", "", required=False)
+    r.keys(o, "objectives.", {"minimise", "strain_method", "grid_factor", "peaks_refined"})
+    names = o.get("minimise", ["max_clamp_strain_microstrain"])
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        r.fail("objectives.minimise", "must be a non-empty list of metric names")
+    method = r.string(o, "strain_method", "objectives.",
+                      choices=("boundary-layer", "fymax", "poffenberger-swart", "legacy-thesis"))
+    c = r.table(data, "constraints", "", required=False)
+    constraints = tuple((k, r.number(c, k, "constraints.", "(the metric's unit)"))
+                        for k in c)
+    problem = PlacementProblem(
+        span=span.with_dampers(()), damper=damper, wind=wind, excitation=excitation,
+        design=design, objectives=tuple(names), constraints=constraints,
+        strain_method=method or "boundary-layer",
+        grid_factor=r.number(o, "grid_factor", "objectives.", "(dimensionless)",
+                             required=False, default=0.5),
+        peaks_refined=_int(r, o, "peaks_refined", "objectives.", 3),
+        name=str(data.get("name", Path(source).stem)))
+    known = set(problem.metric_names())
+    for i, n in enumerate(names):
+        if n not in known:
+            r.fail(f"objectives.minimise[{i}]", f"unknown metric {n!r}; known: "
+                   + ", ".join(sorted(known)))
+    for k, _ in constraints:
+        if k not in known:
+            r.fail(f"constraints.{k}", "unknown metric; known: " + ", ".join(sorted(known)))
+    n_lo, n_hi = design.count_range
+    if "damper_count" in names and n_lo == n_hi:
+        r.fail("objectives.minimise", "damper_count is an objective only when "
+               "design.dampers_per_end is a range [min, max]")
+    if method == "poffenberger-swart" and span.conductor.outer_wire_diameter_m is None:
+        r.fail("objectives.strain_method", "poffenberger-swart needs "
+               "conductor.outer_wire_diameter")
+    lo, hi = problem.position_bounds_m()
+    if hi <= lo:
+        r.fail("design.position_max", f"the installation window [{lo:g}, {hi:g}] m is empty")
+    reach = hi + max(_reach(damper))
+    if kind == "point-force" and not (reach < problem.force_position_m < length - reach):
+        r.fail("excitation.position", f"the force at {problem.force_position_m:g} m lies "
+               f"inside the dampers' installation window (up to {reach:g} m from each end); "
+               "move it or narrow design.position_max")
+    if 2 * reach >= length:
+        r.fail("design.position_max", "the installation windows of the two span ends overlap")
+
+    s = r.table(data, "solver", "", required=False)
+    r.keys(s, "solver.", {"algorithm", "population", "generations", "seed", "starts", "ftol",
+                          "maxiter", "objective", "aggregate_error"})
+    s0 = SolverSettings()
+    algorithm = r.string(s, "algorithm", "solver.", choices=("nsga2", "slsqp")) or "nsga2"
+    objective = r.string(s, "objective", "solver.")
+    if objective is not None and objective not in known:
+        r.fail("solver.objective", f"unknown metric {objective!r}")
+    if algorithm == "slsqp" and objective is None and len(names) > 1:
+        r.fail("solver.objective", "SLSQP optimises one objective: name it (solver.objective)")
+    solver = SolverSettings(
+        algorithm, _int(r, s, "population", "solver.", s0.population, 4),
+        _int(r, s, "generations", "solver.", s0.generations, 1),
+        _int(r, s, "seed", "solver.", s0.seed, 0), _int(r, s, "starts", "solver.", s0.starts),
+        r.number(s, "ftol", "solver.", "(dimensionless)", required=False, default=s0.ftol),
+        _int(r, s, "maxiter", "solver.", s0.maxiter), objective,
+        r.number(s, "aggregate_error", "solver.", "(dimensionless)", required=False,
+                 default=s0.aggregate_error))
+    canon = json.dumps(data, sort_keys=True, default=str)
+    if isinstance(data.get("span"), str):
+        canon += (Path(base_dir or ".") / data["span"]).read_text(encoding="utf-8")
+    digest = hashlib.sha256(canon.encode()).hexdigest()
+    return ProblemFile(problem, solver, data, digest, source)
+
+
+def _reach(damper):
+    from sbopt.physics.dampers import DoubleBeamDamper
+
+    if isinstance(damper, DoubleBeamDamper):
+        return (damper.inboard.messenger_length_m, damper.outboard.messenger_length_m)
+    return (0.0,)
+
+
+def load_problem(path) -> ProblemFile:
+    """Read and validate a problem file (TOML); raises SpanFileError naming the field."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SpanFileError("<file>", f"cannot read: {exc.strerror}", str(path)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpanFileError("<toml>", f"malformed TOML: {exc}", str(path)) from None
+    return parse_problem(data, str(path), path.parent)

@@ -1,0 +1,145 @@
+"""Run one placement optimisation and describe its designs and baselines (library API)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+import time
+
+import numpy as np
+import pandas as pd
+
+from sbopt import __version__
+from sbopt.io.problem_file import ProblemFile
+from sbopt.physics.dampers import DoubleBeamDamper
+from sbopt.problems.baselines import evaluate_baselines
+from sbopt.problems.design_space import layouts_of
+from sbopt.problems.placement import PlacementProblem
+from sbopt.solvers.nsga2 import run_nsga2
+from sbopt.solvers.result import OptimisationResult
+from sbopt.solvers.slsqp import run_slsqp
+from sbopt.store.results import RunFolder
+
+__all__ = ["optimise", "describe_layout", "front_table", "baselines_table", "write_run",
+           "summary"]
+
+
+def orientation_label(problem: PlacementProblem, flip: int) -> str:
+    """Which counterweight points towards mid-span, in words."""
+    d = problem.damper
+    if not isinstance(d, DoubleBeamDamper) or d.inboard.mass_kg == d.outboard.mass_kg:
+        return "flipped" if flip else "as-defined"
+    inboard_heavy = (d.inboard.mass_kg > d.outboard.mass_kg) != bool(flip)
+    return "heavy-to-mid" if inboard_heavy else "heavy-to-end"
+
+
+def describe_layout(problem: PlacementProblem, end_a, end_b, flip_a, flip_b) -> dict:
+    """positions_m (absolute, from x = 0, ascending), distances from each end, orientations."""
+    length = problem.span.length_m
+    items = [(float(x), "x0", float(x), int(f)) for x, f in zip(end_a, flip_a)]
+    items += [(length - float(x), "xL", float(x), int(f)) for x, f in zip(end_b, flip_b)]
+    items.sort()
+    return {"positions_m": [round(p, 6) for p, _, _, _ in items],
+            "ends": [e for _, e, _, _ in items],
+            "distances_from_end_m": [round(d, 6) for _, _, d, _ in items],
+            "orientations": [orientation_label(problem, f) for _, _, _, f in items]}
+
+
+def _designs_layouts(problem, designs):
+    out = [None] * len(designs)
+    for idx, lay in layouts_of(problem, designs):
+        for row, i in enumerate(idx):
+            out[i] = describe_layout(problem, lay.end_a_m[row], lay.end_b_m[row],
+                                     lay.flip_a[row], lay.flip_b[row])
+    return out
+
+
+def front_table(problem: PlacementProblem, result: OptimisationResult) -> pd.DataFrame:
+    rows = []
+    lays = _designs_layouts(problem, result.designs)
+    for i, (design, lay) in enumerate(zip(result.designs, lays)):
+        row = {"design": i, "positions_m": lay["positions_m"],
+               "distances_from_end_m": lay["distances_from_end_m"], "ends": lay["ends"],
+               "orientations": lay["orientations"]}
+        row.update({f"var_{k}": v for k, v in design.items()})
+        for name in problem.objectives:
+            row[name] = float(result.metrics[name][i])
+        for j, (name, limit) in enumerate(problem.constraints):
+            row[f"constraint_{name}_le_{limit:g}"] = float(result.constraints[i, j])
+        row["feasible"] = bool(np.all(result.constraints[i] <= 1e-9))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def baselines_table(problem: PlacementProblem) -> pd.DataFrame:
+    rows = []
+    lo, hi = problem.position_bounds_m()
+    for base, metrics in evaluate_baselines(problem):
+        lay = describe_layout(problem, base.end_a_m, base.end_b_m, base.flip_a, base.flip_b)
+        row = {"name": base.name, "description": base.description, **lay}
+        row.update(metrics)
+        row["within_design_window"] = bool(all(lo <= d <= hi for d in
+                                               lay["distances_from_end_m"]))
+        cons_ok = all(metrics[n] <= lim for n, lim in problem.constraints)
+        row["feasible"] = bool(cons_ok and metrics["geometry_violation_m"] <= 0)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def optimise(pf: ProblemFile, parallel=None, n_chunks: int = 1, progress=None):
+    """Solve a problem file's problem with its solver; returns (result, front, baselines)."""
+    s = pf.solver
+    if s.algorithm == "nsga2":
+        result = run_nsga2(pf.problem, s, parallel, n_chunks, progress)
+    else:
+        result = run_slsqp(pf.problem, s)
+    return result, front_table(pf.problem, result), baselines_table(pf.problem)
+
+
+def _versions():
+    import numpy
+    import pymoo
+    import scipy
+
+    return {"sbopt": __version__, "python": platform.python_version(),
+            "numpy": numpy.__version__, "scipy": scipy.__version__, "pandas": pd.__version__,
+            "pymoo": pymoo.__version__}
+
+
+def write_run(folder: RunFolder, pf: ProblemFile, result: OptimisationResult,
+              front: pd.DataFrame, base: pd.DataFrame, started: float):
+    """Write front, baselines, history (Parquet + CSV) and finally the manifest."""
+    folder.write_table("front", front)
+    folder.write_table("baselines", base)
+    folder.write_table("history", pd.DataFrame(result.history))
+    folder.write_manifest({
+        "sbopt_run": True, "kind": "optimise", "name": pf.problem.name,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "problem_file": pf.source, "problem_sha256": pf.digest, "inputs": pf.raw,
+        "solver": vars(pf.solver) if hasattr(pf.solver, "__dict__") else str(pf.solver),
+        "seed": result.seed, "algorithm": result.algorithm,
+        "n_evaluations": result.n_evaluations, "solver_seconds": round(result.elapsed_s, 3),
+        "wall_seconds": round(time.time() - started, 3), "versions": _versions(),
+        "objectives": list(pf.problem.objectives),
+        "constraints": {n: v for n, v in pf.problem.constraints},
+        "assumptions": {"conductor_damping": pf.problem.excitation.damping.describe(),
+                        "strain_method": pf.problem.strain_method,
+                        "messenger_loss_factor": getattr(pf.problem.damper,
+                                                         "messenger_loss_factor", None)},
+        "files": ["front.parquet", "front.csv", "baselines.parquet", "baselines.csv",
+                  "history.parquet", "history.csv"]})
+
+
+def summary(pf: ProblemFile, front: pd.DataFrame, base: pd.DataFrame) -> dict:
+    """The --json object: front and baselines with positions_m, orientations, objectives."""
+    objs = list(pf.problem.objectives)
+
+    def item(row):
+        return {"positions_m": list(row["positions_m"]),
+                "distances_from_end_m": list(row["distances_from_end_m"]),
+                "orientations": list(row["orientations"]),
+                "objectives": {k: float(row[k]) for k in objs},
+                "feasible": bool(row["feasible"])}
+
+    return {"front": [item(r) for _, r in front.iterrows()],
+            "baselines": {r["name"]: item(r) for _, r in base.iterrows()}}

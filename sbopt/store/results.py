@@ -1,0 +1,58 @@
+"""Run folders: one folder per run, marked as sbopt's by its manifest, tables as Parquet + CSV.
+
+Every file is written atomically; the manifest is written last, so a folder with a manifest is
+complete and one without is not (an interrupted run).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from sbopt.store.atomic import write_bytes_atomic, write_text_atomic
+
+__all__ = ["MANIFEST", "RunFolder", "RunExistsError"]
+
+MANIFEST = "sbopt-run.json"
+
+
+class RunExistsError(FileExistsError):
+    """The output folder already holds a finished run."""
+
+
+class RunFolder:
+    """Writer and reader of one run folder."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    @property
+    def complete(self) -> bool:
+        return (self.path / MANIFEST).is_file()
+
+    def prepare(self, overwrite: bool = False):
+        if self.path.exists() and not self.path.is_dir():
+            raise RunExistsError(f"{self.path} exists and is not a folder")
+        if self.complete and not overwrite:
+            raise RunExistsError(f"{self.path} already holds a finished run; choose another "
+                                 "--out or pass --overwrite")
+        self.path.mkdir(parents=True, exist_ok=True)
+
+    def write_table(self, name: str, table: pd.DataFrame, csv: bool = True):
+        buf = io.BytesIO()
+        table.to_parquet(buf, index=False)
+        write_bytes_atomic(self.path / f"{name}.parquet", buf.getvalue())
+        if csv:
+            write_text_atomic(self.path / f"{name}.csv", table.to_csv(index=False))
+
+    def write_manifest(self, manifest: dict):
+        write_text_atomic(self.path / MANIFEST, json.dumps(manifest, indent=2, default=str) + "\n")
+
+    def manifest(self) -> dict:
+        return json.loads((self.path / MANIFEST).read_text(encoding="utf-8"))
+
+    def table(self, name: str) -> pd.DataFrame:
+        return pd.read_parquet(self.path / f"{name}.parquet")

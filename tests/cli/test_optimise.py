@@ -1,0 +1,69 @@
+"""`sbopt optimise`: the run folder, the --json contract, exit codes (issue 3)."""
+
+import json
+
+import pandas as pd
+
+from sbopt.cli.main import main
+from sbopt.store.results import MANIFEST
+from tests.conftest import PROBLEMS
+
+
+def small_problem(tmp_path, name="thesis-test-span-placement.toml", **solver):
+    text = (PROBLEMS / name).read_text()
+    text = text.replace('span = "', f'span = "{PROBLEMS}/')
+    text = text.replace("population = 40", f"population = {solver.get('population', 12)}")
+    text = text.replace("generations = 25", f"generations = {solver.get('generations', 3)}")
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_optimise_writes_a_run_folder_and_json(tmp_path, capsys):
+    prob = small_problem(tmp_path)
+    out = tmp_path / "run"
+    assert main(["optimise", str(prob), "--out", str(out), "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["front"] and set(obj["front"][0]) >= {"positions_m", "orientations", "objectives"}
+    assert len(obj["front"][0]["positions_m"]) == 2
+    assert "epri-80pct-string" in obj["baselines"]
+    assert set(obj["baselines"]["epri-80pct-string"]["objectives"]) == {
+        "max_clamp_strain_low_microstrain", "max_clamp_strain_high_microstrain"}
+    manifest = json.loads((out / MANIFEST).read_text())
+    assert manifest["sbopt_run"] and manifest["seed"] == 1 and len(manifest["problem_sha256"]) == 64
+    assert manifest["versions"]["sbopt"]
+    for f in ("front", "baselines", "history"):
+        assert (out / f"{f}.parquet").is_file() and (out / f"{f}.csv").is_file()
+    front = pd.read_parquet(out / "front.parquet")
+    assert len(front) == len(obj["front"])
+    # a finished run is not overwritten by accident
+    assert main(["optimise", str(prob), "--out", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err
+
+
+def test_same_seed_same_front(tmp_path, capsys):
+    prob = small_problem(tmp_path)
+    fronts = []
+    for i in range(2):
+        assert main(["optimise", str(prob), "--out", str(tmp_path / f"r{i}"), "--json"]) == 0
+        fronts.append(json.loads(capsys.readouterr().out)["front"])
+    assert fronts[0] == fronts[1]
+
+
+def test_bad_problem_exits_2_and_writes_nothing(tmp_path, capsys):
+    prob = small_problem(tmp_path)
+    prob.write_text(prob.read_text().replace("amplitude = 20.0", "amplitude = -20.0"))
+    out = tmp_path / "run"
+    assert main(["optimise", str(prob), "--out", str(out)]) == 2
+    assert "excitation.amplitude" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_slsqp_from_the_cli(tmp_path, capsys):
+    prob = small_problem(tmp_path)
+    text = prob.read_text().replace('algorithm = "nsga2"', 'algorithm = "slsqp"\nstarts = 1\n'
+                                    'objective = "max_clamp_strain_low_microstrain"\nmaxiter = 20')
+    prob.write_text(text)
+    assert main(["optimise", str(prob), "--out", str(tmp_path / "s"), "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert len(obj["front"]) == 1

@@ -1,0 +1,94 @@
+"""Problem files: shipped examples parse; bad input names the field (issue 3)."""
+
+import copy
+import tomllib
+
+import pytest
+
+from sbopt.io.problem_file import load_problem, parse_problem
+from sbopt.io.span_file import SpanFileError
+from sbopt.physics.damping import ThesisSelfDamping
+from tests.conftest import PROBLEMS
+
+SHIPPED = sorted(p for p in PROBLEMS.glob("*.toml")
+                 if "span" in tomllib.loads(p.read_text()) and
+                 isinstance(tomllib.loads(p.read_text())["span"], str))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_problems_parse(path):
+    pf = load_problem(path)
+    assert pf.problem.objectives and len(pf.digest) == 64
+    lo, hi = pf.problem.position_bounds_m()
+    assert 0 < lo < hi
+
+
+def test_the_three_issue_problems_are_shipped():
+    names = {p.stem for p in SHIPPED}
+    assert {"thesis-test-span-placement", "thesis-366m-point-force",
+            "thesis-366m-distributed"} <= names
+    pf = load_problem(PROBLEMS / "thesis-366m-point-force.toml")
+    assert pf.problem.excitation.amplitude_n == 370.9
+    assert load_problem(PROBLEMS / "thesis-366m-distributed.toml").problem.excitation.kind == \
+        "distributed"
+
+
+def base():
+    data = tomllib.loads((PROBLEMS / "thesis-test-span-placement.toml").read_text())
+    return data
+
+
+def parse(data):
+    return parse_problem(data, "p.toml", PROBLEMS)
+
+
+def test_inline_span_and_damper_type():
+    span = tomllib.loads((PROBLEMS / "thesis-test-span-27840N.toml").read_text())
+    data = base()
+    del data["span"]
+    data.update({k: span[k] for k in ("conductor", "span")})
+    damper = copy.deepcopy(span["dampers"][0])
+    del damper["position"]
+    data["damper"] = damper
+    data["excitation"]["damping"] = {"law": "thesis-eq-2.8"}
+    pf = parse(data)
+    assert pf.problem.span.length_m == 27.25
+    assert isinstance(pf.problem.excitation.damping, ThesisSelfDamping)
+
+
+BAD = [
+    (lambda d: d.update(colour="red"), "colour", "unknown key"),
+    (lambda d: d["objectives"].update(minimise=["max_fun"]), "objectives.minimise[0]",
+     "unknown metric"),
+    (lambda d: d["constraints"].update(max_joy=1.0), "constraints.max_joy", "unknown metric"),
+    (lambda d: d["wind"]["sub_bands"].update(low=[0.5, 3.0]), "wind.sub_bands.low", "inside"),
+    (lambda d: d["wind"].update(speed_max=0.5), "wind.speed_max", "must exceed"),
+    (lambda d: d["excitation"].update(position=2.0), "excitation.position",
+     "installation window"),
+    (lambda d: d["excitation"].update(kind="gust"), "excitation.kind", "one of"),
+    (lambda d: d["design"].update(dampers_per_end=[2, 1]), "design.dampers_per_end", "[min"),
+    (lambda d: d["design"].update(arrangement="mirror"), "design.arrangement", "one of"),
+    (lambda d: d["design"].update(position_max=0.2), "design.position_max", "empty"),
+    (lambda d: d["solver"].update(algorithm="slsqp"), "solver.objective", "one objective"),
+    (lambda d: d["solver"].update(population=2), "solver.population", ">= 4"),
+    (lambda d: d.update(damper={"model": "lumped", "position": 1.0}), "damper.position",
+     "no position"),
+    (lambda d: d["objectives"].update(minimise=["damper_count"]), "objectives.minimise",
+     "range"),
+]
+
+
+@pytest.mark.parametrize("mutate,field,text", BAD, ids=[b[1] for b in BAD])
+def test_bad_problem_names_the_field(mutate, field, text):
+    data = base()
+    mutate(data)
+    with pytest.raises(SpanFileError) as err:
+        parse(data)
+    assert err.value.field == field and text in str(err.value)
+
+
+def test_missing_span_file(tmp_path):
+    p = tmp_path / "p.toml"
+    p.write_text('span = "nowhere.toml"\n')
+    with pytest.raises(SpanFileError, match="cannot read"):
+        load_problem(p)

@@ -1,0 +1,180 @@
+"""Placement problems: band worst case, batching, baselines, geometry (issue 3)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from sbopt.io.span_file import load_span
+from sbopt.physics.damping import ThesisSelfDamping
+from sbopt.physics.response import DistributedForce, PointForce, harmonic_response
+from sbopt.problems import placement as pl
+from sbopt.problems.baselines import baselines, evaluate_baselines, one_damper_sweep
+from sbopt.problems.design_space import evaluate_designs, layouts_of, variables
+from sbopt.problems.placement import (Design, Excitation, Layouts, NaNObjectiveError,
+                                      PlacementProblem, evaluate_layouts, flipped)
+from tests.conftest import PROBLEMS
+
+TEST_SPAN = load_span(PROBLEMS / "thesis-test-span-27840N.toml")
+SPAN_366 = load_span(PROBLEMS / "thesis-366m-two-dampers.toml")
+OBJS = ("max_clamp_strain_microstrain", "max_damper_clamp_strain_microstrain",
+        "max_amplitude_over_diameter", "max_clamp_strain_high_microstrain")
+
+
+def problem(span=TEST_SPAN, force=20.0, **kw):
+    kw.setdefault("objectives", OBJS)
+    return PlacementProblem(span.with_dampers(()), TEST_SPAN.dampers[0],
+                            excitation=kw.pop("excitation", Excitation(amplitude_n=force)), **kw)
+
+
+def random_layouts(p, n, seed=0):
+    rng = np.random.default_rng(seed)
+    lo, hi = p.position_bounds_m()
+    return Layouts(rng.uniform(lo, hi, (n, 1)), rng.uniform(lo, hi, (n, 1)),
+                   rng.integers(0, 2, (n, 1)), rng.integers(0, 2, (n, 1)))
+
+
+@pytest.mark.parametrize("span,force", [(TEST_SPAN, 20.0), (SPAN_366, 370.9)],
+                         ids=["27.25m", "366m"])
+def test_worst_case_does_not_depend_on_the_grid(span, force):
+    """Issue 3: refining the frequency grid 4x changes every band objective by under 1 %."""
+    p = problem(span, force)
+    lay = random_layouts(p, 40)
+    base = evaluate_layouts(p, lay)
+    fine = evaluate_layouts(p, lay, grid_hz=p.frequency_grid_hz(p.grid_factor / 4))
+    for name in OBJS:
+        assert np.max(np.abs(fine[name] / base[name] - 1)) < 0.01, name
+    # without the peak refinement the plain grid misses peaks by several per cent
+    plain = evaluate_layouts(p, lay, refine=False)
+    assert np.max(np.abs(plain[OBJS[0]] / fine[OBJS[0]] - 1)) > 0.01
+
+
+def test_metrics_agree_with_the_single_span_response():
+    """The batched metrics equal a direct single-span computation on the same grid."""
+    p = problem(objectives=("max_clamp_strain_microstrain", "max_amplitude_over_diameter",
+                            "max_damper_clamp_strain_microstrain",
+                            "max_damper_clamp_displacement_mm"))
+    lay = Layouts(np.array([[2.1]]), np.array([[1.4]]), np.array([[1]]), np.array([[0]]))
+    grid = p.frequency_grid_hz()
+    got = evaluate_layouts(p, lay, grid_hz=grid, refine=False)
+    d = TEST_SPAN.dampers[0]
+    span = TEST_SPAN.with_dampers((dataclasses.replace(flipped(d), position_m=2.1),
+                                   dataclasses.replace(d, position_m=27.25 - 1.4)))
+    r = harmonic_response(span, grid, PointForce(13.625, 20.0))
+    strain = r.suspension_strain().max(axis=1).max() * 1e6
+    assert got["max_clamp_strain_microstrain"][0] == pytest.approx(strain, rel=1e-9)
+    amp = r.antinode_amplitude_m.max() / span.conductor.diameter_m
+    assert got["max_amplitude_over_diameter"][0] == pytest.approx(amp, rel=1e-9)
+    dcs = max(r.damper_clamp_strain(0).max(), r.damper_clamp_strain(1).max()) * 1e6
+    assert got["max_damper_clamp_strain_microstrain"][0] == pytest.approx(dcs, rel=1e-6)
+    disp = max(np.abs(r.clamp_dofs(i)[:, 0]).max() for i in (0, 1)) * 1e3
+    assert got["max_damper_clamp_displacement_mm"][0] == pytest.approx(disp, rel=1e-9)
+
+
+def test_distributed_excitation_agrees_with_the_single_span_response():
+    p = problem(SPAN_366, excitation=Excitation(kind="distributed", amplitude_n_per_m=1.5),
+                objectives=("max_clamp_strain_microstrain",))
+    lay = Layouts(np.array([[2.7]]), np.array([[1.15]]), np.array([[0]]), np.array([[0]]))
+    grid = p.frequency_grid_hz()[::7]
+    got = evaluate_layouts(p, lay, grid_hz=grid, refine=False)
+    r = harmonic_response(SPAN_366, grid, DistributedForce(1.5))
+    assert got["max_clamp_strain_microstrain"][0] == pytest.approx(
+        r.suspension_strain().max() * 1e6, rel=1e-9)
+
+
+def test_batch_results_do_not_depend_on_batch_composition():
+    p = problem()
+    lay = random_layouts(p, 12, seed=3)
+    together = evaluate_layouts(p, lay)
+    for i in (0, 5, 11):
+        one = Layouts(lay.end_a_m[i:i + 1], lay.end_b_m[i:i + 1], lay.flip_a[i:i + 1],
+                      lay.flip_b[i:i + 1])
+        alone = evaluate_layouts(p, one)
+        for name in OBJS:
+            assert alone[name][0] == pytest.approx(together[name][i], rel=1e-12)
+
+
+def test_self_damping_law_in_a_problem():
+    p = problem(excitation=Excitation(amplitude_n=20.0, damping=ThesisSelfDamping()),
+                objectives=("max_clamp_strain_microstrain",))
+    lay = random_layouts(p, 3)
+    m = evaluate_layouts(p, lay)["max_clamp_strain_microstrain"]
+    assert np.all(np.isfinite(m)) and np.all(m > 0)
+
+
+def test_symmetric_design_space_mirrors_the_ends():
+    p = problem(design=Design(arrangement="symmetric", dampers_per_end=2, min_spacing_m=0.2))
+    names = [v.name for v in variables(p)]
+    assert names == ["s0", "s1", "fs0", "fs1"]
+    (idx, lay), = layouts_of(p, [{"s0": 1.0, "s1": 2.5, "fs0": 1, "fs1": 0}])
+    assert np.array_equal(lay.end_a_m, lay.end_b_m) and np.array_equal(lay.flip_a, lay.flip_b)
+
+
+def test_count_variable_groups_designs():
+    p = problem(design=Design(dampers_per_end=(1, 2)), objectives=("max_clamp_strain_microstrain",
+                                                                    "damper_count"))
+    assert [v.name for v in variables(p)][-1] == "n"
+    designs = [{"a0": 1.0, "a1": 2.0, "b0": 1.2, "b1": 2.6, "fa0": 0, "fa1": 0, "fb0": 0,
+                "fb1": 0, "n": n} for n in (1, 2, 1)]
+    ev = evaluate_designs(p, designs)
+    assert list(ev.metrics["damper_count"]) == [2.0, 4.0, 2.0]
+
+
+def test_geometry_constraints():
+    p = problem(design=Design(dampers_per_end=2, min_spacing_m=0.5))
+    # heavy arm (0.30 m) turned towards the support at 0.2 m: reaches 0.1 m past it
+    lay = Layouts(np.array([[0.2, 3.0]]), np.array([[1.0, 3.0]]), np.array([[1, 0]]),
+                  np.array([[0, 0]]))
+    assert evaluate_layouts(p, lay)["geometry_violation_m"][0] == pytest.approx(0.1)
+    # two dampers 0.8 m apart at one end: arms 0.30 + 0.22 leave a 0.28 m gap < 0.5 m
+    lay = Layouts(np.array([[1.0, 1.8]]), np.array([[1.0, 3.0]]), np.array([[0, 0]]),
+                  np.array([[0, 0]]))
+    assert evaluate_layouts(p, lay)["geometry_violation_m"][0] == pytest.approx(0.5 - 0.28)
+
+
+def test_baselines_follow_the_rules():
+    """EPRI 70/80 % of the 7 m/s loop; thesis variants; asymmetric pair; both loop forms."""
+    p = problem()
+    base = {b.name: b for b in baselines(p)}
+    loop7 = pl.loop_length_m(p, 7.0, "string")
+    assert loop7 == pytest.approx(np.sqrt(27840 / 1.628) / (2 * 0.2 * 7 / 0.028143))
+    assert base["epri-70pct-string"].end_a_m[0] == pytest.approx(0.7 * loop7)
+    assert base["epri-80pct-taut-beam"].end_b_m[0] == pytest.approx(
+        0.8 * pl.loop_length_m(p, 7.0, "taut-beam"))
+    asym = base["thesis-asymmetric-heavy-to-end-string"]
+    assert asym.end_a_m[0] == pytest.approx(0.6 * pl.loop_length_m(p, 2.0, "string"))
+    assert asym.end_b_m[0] == pytest.approx(0.9 * loop7)
+    # the template has its heavy arm inboard: heavy-to-end means flipped
+    assert asym.flip_a == (1,) and base["thesis-asymmetric-heavy-to-mid-string"].flip_a == (0,)
+    assert len(base) == 14
+    ev = evaluate_baselines(p)
+    assert all(np.isfinite(m["max_clamp_strain_microstrain"]) for _, m in ev)
+
+
+def test_one_damper_sweep_of_figures_5_1_to_5_3():
+    p = problem(objectives=("max_amplitude_over_diameter",))
+    res = one_damper_sweep(p, 2.0, np.linspace(0.1, 1.0, 10))
+    assert res["position_m"][-1] == pytest.approx(pl.loop_length_m(p, 2.0, "string"))
+    assert res["max_amplitude_over_diameter"].shape == (10,)
+
+
+def test_nan_objectives_fail_loudly(monkeypatch):
+    p = problem(objectives=("max_clamp_strain_microstrain",))
+    orig = pl._Evaluator.solve
+
+    def bad(self, f):
+        out = orig(self, f)
+        out["clamp_strain"] = out["clamp_strain"] * np.nan
+        return out
+
+    monkeypatch.setattr(pl._Evaluator, "solve", bad)
+    with pytest.raises(NaNObjectiveError):
+        evaluate_layouts(p, random_layouts(p, 2))
+
+
+def test_problems_are_picklable():
+    import pickle
+
+    p = problem()
+    q = pickle.loads(pickle.dumps(p))
+    assert q == p
