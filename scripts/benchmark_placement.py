@@ -1,0 +1,85 @@
+"""Benchmark of placement optimisation on the 366 m span (issue 3).
+
+Prints: layouts evaluated per second one by one, batched, and batched over worker processes
+(the same 200 layouts, measured in this run), then the wall time of NSGA-II with population 100
+for 100 generations, two dampers with orientation, 1-7 m/s (problems/thesis-366m-point-force).
+
+Usage: python scripts/benchmark_placement.py [--jobs 2] [--generations 100] [--population 100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from joblib import Parallel  # noqa: E402
+
+from sbopt.io.problem_file import load_problem  # noqa: E402
+from sbopt.problems.design_space import evaluate_designs, variables  # noqa: E402
+from sbopt.solvers.nsga2 import run_nsga2  # noqa: E402
+
+
+def random_designs(problem, n, seed=0):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        d = {}
+        for v in variables(problem):
+            d[v.name] = (float(rng.uniform(*v.bounds)) if v.kind == "real"
+                         else int(rng.integers(v.bounds[0], v.bounds[1] + 1)))
+        out.append(d)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--population", type=int, default=100)
+    ap.add_argument("--generations", type=int, default=100)
+    args = ap.parse_args(argv)
+    pf = load_problem(ROOT / "problems" / "thesis-366m-point-force.toml")
+    problem = pf.problem
+    designs = random_designs(problem, 200)
+    grid = problem.frequency_grid_hz()
+    print(f"366 m span, 2 dampers with orientation, 1-7 m/s: {grid.size} grid frequencies "
+          f"+ peak refinement per layout")
+
+    t0 = time.perf_counter()
+    one = [evaluate_designs(problem, [d]).objectives[0] for d in designs[:50]]
+    t_one = (time.perf_counter() - t0) / 50
+    t0 = time.perf_counter()
+    batched = evaluate_designs(problem, designs).objectives
+    t_batch = (time.perf_counter() - t0) / len(designs)
+    with Parallel(n_jobs=args.jobs) as par:
+        evaluate_designs(problem, designs[:8], par, args.jobs)  # start the workers
+        t0 = time.perf_counter()
+        par_res = evaluate_designs(problem, designs, par, args.jobs).objectives
+        t_par = (time.perf_counter() - t0) / len(designs)
+    assert np.allclose(np.asarray(one), batched[:50], rtol=1e-10)
+    assert np.allclose(par_res, batched, rtol=1e-12)
+    print(f"one by one:           {1 / t_one:8.1f} layouts/s")
+    print(f"batched:              {1 / t_batch:8.1f} layouts/s  ({t_one / t_batch:.1f}x)")
+    print(f"batched, {args.jobs} processes: {1 / t_par:8.1f} layouts/s  ({t_one / t_par:.1f}x)")
+
+    settings = dataclasses.replace(pf.solver, population=args.population,
+                                   generations=args.generations)
+    t0 = time.perf_counter()
+    with Parallel(n_jobs=args.jobs) as par:
+        res = run_nsga2(problem, settings, par, args.jobs)
+    wall = time.perf_counter() - t0
+    print(f"NSGA-II {args.population} x {args.generations}: {wall:.1f} s wall, "
+          f"{res.n_evaluations} layouts ({res.n_evaluations / wall:.1f} layouts/s), "
+          f"front of {len(res.designs)}; best {problem.objectives[0]} = "
+          f"{res.objectives[:, 0].min():.1f}")
+
+
+if __name__ == "__main__":
+    main()
