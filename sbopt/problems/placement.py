@@ -168,7 +168,8 @@ class PlacementProblem:
         for sub, _, _ in self.wind.sub_bands:
             names += [f"max_clamp_strain_{sub}_microstrain",
                       f"max_damper_clamp_strain_{sub}_microstrain",
-                      f"max_amplitude_over_diameter_{sub}"]
+                      f"max_amplitude_over_diameter_{sub}",
+                      f"max_damper_clamp_displacement_{sub}_mm"]
         return tuple(names)
 
 

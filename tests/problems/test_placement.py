@@ -178,3 +178,20 @@ def test_problems_are_picklable():
     p = problem()
     q = pickle.loads(pickle.dumps(p))
     assert q == p
+
+
+def test_clamp_motion_limit_below_10_hz_as_a_sub_band_constraint():
+    """Vendor practice: 2 mm clamp motion below 10 Hz. 10 Hz is 1.41 m/s for Drake at S = 0.2:
+    a sub-band [1, 1.41] m/s gives max_damper_clamp_displacement_below10hz_mm."""
+    from sbopt.problems.placement import WindBand
+
+    v10 = 10.0 * 0.028143 / 0.2
+    p = problem(wind=WindBand(sub_bands=(("below10hz", 1.0, v10), ("above10hz", v10, 7.0))),
+                objectives=("max_damper_clamp_displacement_below10hz_mm",
+                            "max_damper_clamp_displacement_above10hz_mm",
+                            "max_damper_clamp_displacement_mm"))
+    assert "max_damper_clamp_displacement_below10hz_mm" in p.metric_names()
+    m = evaluate_layouts(p, random_layouts(p, 4))
+    both = np.maximum(m["max_damper_clamp_displacement_below10hz_mm"],
+                      m["max_damper_clamp_displacement_above10hz_mm"])
+    assert np.allclose(both, m["max_damper_clamp_displacement_mm"], rtol=0.01)
