@@ -1,0 +1,176 @@
+"""Energy balance method (EBM): the steady antinode amplitude where wind power = dissipation.
+
+At a vibration frequency f the conductor vibrates in a standing wave of antinode amplitude y0
+(zero-to-peak); y0 is the largest amplitude at which the wind power input (a
+:mod:`sbopt.physics.wind_power` curve) falls to the conductor self-damping (a
+:mod:`sbopt.physics.self_damping` law) plus the dampers' dissipation. Two ways:
+
+- ``one-way`` (the industry's classical form): the bare conductor's standing wave
+  ``y0 sin(alpha s)`` from the nearer support (s the distance from it) drives each damper's clamp;
+  the damper does not change the wave. Damper power ``1/2 omega Im(q^H D q)`` with the clamp
+  motion q = y0 (sin(alpha s), +-alpha cos(alpha s)) and D the damper's clamp stiffness
+  (``1/2 Re(Z)|V|^2`` for the translation alone).
+- ``two-way``: the exact span model with the dampers in place: its natural modes in the band
+  (Wittrick-Williams, complete), each scaled so that its largest loop amplitude is y0; wind and
+  self-damping powers are integrated loop by loop over the span with the local loop amplitudes,
+  the damper powers use the mode's own clamp motion.
+
+Strains follow from y0: the suspension clamp by the exact boundary layer of the free-loop slope,
+``f y_max``, and the damper clamp from the conductor curvature there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbopt.physics import strain as _strain
+from sbopt.physics.beam import segment_envelope, wavenumbers
+from sbopt.physics.modes import modes
+from sbopt.physics.self_damping import PowerLawSelfDamping
+from sbopt.physics.span import Span
+from sbopt.physics.wind_power import WindPowerCurve
+
+__all__ = ["EBMResult", "ebm_one_way", "ebm_two_way", "balance_amplitude"]
+
+TWO_PI = 2.0 * np.pi
+
+
+def balance_amplitude(wind, loss, y_max_m, n_grid=400):
+    """Largest y in (0, y_max] where ``wind(y) - loss(y)`` crosses from + to - (per row).
+
+    wind, loss: callables of y ``(N, G)`` returning ``(N, G)`` powers (W). y_max_m: ``(N,)``.
+    Rows with no crossing (the wind never beats the losses) give 0.
+    """
+    y_max_m = np.asarray(y_max_m, dtype=float)
+    grid = y_max_m[:, None] * np.geomspace(1e-6, 1.0, n_grid)[None, :]
+    h = wind(grid) - loss(grid)
+    cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)
+    has = cross.any(axis=1)
+    last = np.where(has, n_grid - 2 - np.argmax(cross[:, ::-1], axis=1), 0)
+    rows = np.arange(grid.shape[0])
+    lo, hi = grid[rows, last], grid[rows, last + 1]
+    for _ in range(60):
+        mid = np.sqrt(lo * hi)
+        hm = wind(mid[:, None])[:, 0] - loss(mid[:, None])[:, 0]
+        lo, hi = np.where(hm > 0, mid, lo), np.where(hm > 0, hi, mid)
+    return np.where(has, np.sqrt(lo * hi), 0.0)
+
+
+@dataclass(frozen=True)
+class EBMResult:
+    """EBM per frequency: amplitude (m, zero-to-peak), powers (W) at that amplitude, strains
+    (dimensionless, zero-to-peak). damper arrays are ``(N, n_dampers)``."""
+
+    coupling: str
+    curve: str
+    law: str
+    frequency_hz: np.ndarray
+    amplitude_m: np.ndarray
+    wind_power_w: np.ndarray
+    self_damping_w: np.ndarray
+    damper_power_w: np.ndarray
+    clamp_strain: np.ndarray  # (N, 2) at x = 0 and x = L, boundary layer
+    fymax_strain: np.ndarray
+    damper_clamp_strain: np.ndarray
+
+
+def _damper_power_coefficient(span, omega, clamp_unit):
+    """1/2 omega Im(q^H D q) for unit-scaled clamp motions ``(N, nd, 2)`` -> ``(N, nd)`` W/m^2."""
+    out = np.zeros(clamp_unit.shape[:2])
+    for j, d in enumerate(span.dampers):
+        dm = d.clamp_stiffness(omega, span.inboard_sign(d))
+        q = clamp_unit[:, j, :]
+        out[:, j] = 0.5 * omega * np.imag(np.einsum("ni,nij,nj->n", np.conj(q), dm, q))
+    return out
+
+
+def ebm_one_way(span: Span, frequency_hz, curve: WindPowerCurve,
+                law: PowerLawSelfDamping) -> EBMResult:
+    """Classical EBM at the given vibration frequencies (Hz)."""
+    c = span.conductor
+    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    omega = TWO_PI * f
+    alpha, _ = wavenumbers(omega, span.tension_n, c.bending_stiffness_n_m2,
+                           c.mass_per_length_kg_m)
+    alpha = alpha.real
+    nd = len(span.dampers)
+    q = np.zeros((f.size, nd, 2), dtype=complex)
+    dist = np.zeros(nd)
+    for j, d in enumerate(span.dampers):
+        near_x0 = d.position_m <= 0.5 * span.length_m
+        s = d.position_m if near_x0 else span.length_m - d.position_m
+        dist[j] = s
+        q[:, j, 0] = np.sin(alpha * s)
+        q[:, j, 1] = (1.0 if near_x0 else -1.0) * alpha * np.cos(alpha * s)
+    cd = _damper_power_coefficient(span, omega, q)
+    length, diam, t = span.length_m, c.diameter_m, span.tension_n
+    ff = f[:, None]
+
+    def wind(y):
+        return curve.power_w(y, ff, diam, length)
+
+    def loss(y):
+        return (length * law.power_per_length_w_m(y, ff, t) + cd.sum(axis=1)[:, None] * y**2)
+
+    y0 = balance_amplitude(wind, loss, np.full(f.size, 2.0 * diam))
+    theta = alpha * y0
+    bl = _strain.boundary_layer_strain(theta, diam, t, c.bending_stiffness_n_m2)
+    curv = alpha[:, None] ** 2 * y0[:, None] * np.abs(np.sin(alpha[:, None] * dist[None, :]))
+    return EBMResult(
+        "one-way", curve.name, law.name, f, y0, wind(y0[:, None])[:, 0],
+        length * law.power_per_length_w_m(y0, f, t), cd * y0[:, None] ** 2,
+        np.column_stack([bl, bl]),
+        _strain.fymax_strain(f, y0, diam, c.mass_per_length_kg_m, c.bending_stiffness_n_m2),
+        _strain.curvature_strain(curv, diam))
+
+
+def ebm_two_way(span: Span, curve: WindPowerCurve, law: PowerLawSelfDamping,
+                min_frequency_hz: float, max_frequency_hz: float) -> EBMResult:
+    """EBM on every natural mode of the span with its dampers in (min, max] Hz."""
+    c = span.conductor
+    ms = modes(span, max_frequency_hz=max_frequency_hz, min_frequency_hz=min_frequency_hz)
+    f, omega, lay = ms.frequencies_hz, ms.omega, ms.layout
+    alpha, beta = wavenumbers(omega, span.tension_n, c.bending_stiffness_n_m2,
+                              c.mass_per_length_kg_m)
+    lengths = lay.segment_lengths_m
+    env = np.column_stack([segment_envelope(lengths[s], alpha, beta,
+                                            ms.nodal[:, 2 * s:2 * s + 4]).real
+                           for s in range(lengths.size)])  # (N, S)
+    amax = env.max(axis=1)
+    rel = env / amax[:, None]  # loop amplitude of each segment per unit antinode amplitude
+    nd = len(span.dampers)
+    q = np.stack([ms.clamp_dofs(j) for j in range(nd)], axis=1).astype(complex) \
+        / amax[:, None, None] if nd else np.zeros((f.size, 0, 2), complex)
+    cd = _damper_power_coefficient(span, omega, q)
+    diam, t = c.diameter_m, span.tension_n
+    ff = f[:, None, None]
+
+    def wind(y):
+        return np.sum(curve.power_w(y[..., None] * rel[:, None, :], ff, diam,
+                                    lengths[None, None, :]), axis=-1)
+
+    def loss(y):
+        sd = np.sum(lengths * law.power_per_length_w_m(y[..., None] * rel[:, None, :], ff, t),
+                    axis=-1)
+        return sd + cd.sum(axis=1)[:, None] * y**2
+
+    y0 = balance_amplitude(wind, loss, np.full(f.size, 2.0 * diam))
+    scale = y0 / amax
+    slopes = ms.nodal[:, [1, lay.n_dofs - 1]] * scale[:, None]
+    bl = _strain.boundary_layer_strain(slopes, diam, t, c.bending_stiffness_n_m2)
+    dcs = np.zeros((f.size, nd))
+    for j, d in enumerate(span.dampers):
+        x = d.position_m
+        left = ms.conductor_shape([x - 1e-7], 2)[:, 0]
+        right = ms.conductor_shape([x], 2)[:, 0]
+        dcs[:, j] = _strain.curvature_strain(np.maximum(np.abs(left), np.abs(right)) * scale,
+                                             diam)
+    y = y0[:, None]
+    return EBMResult(
+        "two-way", curve.name, law.name, f, y0, wind(y)[:, 0],
+        np.sum(lengths * law.power_per_length_w_m(y * rel, f[:, None], t), axis=-1),
+        cd * y**2, bl,
+        _strain.fymax_strain(f, y0, diam, c.mass_per_length_kg_m, c.bending_stiffness_n_m2),
+        dcs)
