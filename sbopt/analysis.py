@@ -100,3 +100,79 @@ def response_table(span: Span, frequency_hz, force_position_m: float | None = No
     table["conductor_damping_ratio"] = r.damping_ratio
     table["damping_iterations"] = r.iterations
     return table
+
+
+def ebm_tables(span: Span, curves=None, laws=None, couplings=("one-way", "two-way"),
+               wind_min_m_s=1.0, wind_max_m_s=7.0, strouhal_number=0.2,
+               turbulence_intensity=None):
+    """EBM for every (curve, law, coupling): (summary, detail) tables.
+
+    Both couplings are evaluated at the natural frequencies of the span with its dampers in the
+    Strouhal band, so their amplitudes compare frequency by frequency. summary: the worst case
+    per combination; detail: one row per frequency.
+    """
+    from sbopt.physics.ebm import ebm_one_way, ebm_two_way
+    from sbopt.physics.modes import natural_frequencies_hz
+    from sbopt.physics.self_damping import LAW_EXPONENTS, self_damping_law
+    from sbopt.physics.wind_power import CURVES, curve
+
+    curves = list(CURVES) if curves is None else list(curves)
+    laws = ["thesis-eq-2.8", *LAW_EXPONENTS] if laws is None else list(laws)
+    lo, hi = default_band_hz(span, wind_min_m_s, wind_max_m_s, strouhal_number)
+    freqs = natural_frequencies_hz(span, max_frequency_hz=hi, min_frequency_hz=lo)
+    c = span.conductor
+    detail, summary = [], []
+    for cname in curves:
+        wc = curve(cname, turbulence_intensity if cname == "cigre" else None)
+        for lname in laws:
+            law = self_damping_law(lname, c)
+            results = {}
+            if "one-way" in couplings:
+                results["one-way"] = ebm_one_way(span, freqs, wc, law)
+            if "two-way" in couplings:
+                results["two-way"] = ebm_two_way(span, wc, law, lo, hi)
+            for coupling, r in results.items():
+                t = pd.DataFrame({
+                    "curve": cname, "law": lname, "coupling": coupling,
+                    "frequency_hz": r.frequency_hz,
+                    "wind_speed_m_s": wind_speed_m_s(r.frequency_hz, c.diameter_m,
+                                                     strouhal_number),
+                    "amplitude_over_diameter": r.amplitude_m / c.diameter_m,
+                    "strain_x0_microstrain": r.clamp_strain[:, 0] * 1e6,
+                    "strain_xL_microstrain": r.clamp_strain[:, 1] * 1e6,
+                    "strain_fymax_microstrain": r.fymax_strain * 1e6,
+                    "wind_power_w": r.wind_power_w, "self_damping_w": r.self_damping_w})
+                for j in range(r.damper_power_w.shape[1]):
+                    t[f"damper_{j}_power_w"] = r.damper_power_w[:, j]
+                    t[f"damper_{j}_clamp_strain_microstrain"] = r.damper_clamp_strain[:, j] * 1e6
+                detail.append(t)
+                k = int(np.argmax(np.max(r.clamp_strain, axis=1)))
+                summary.append({
+                    "curve": cname, "law": lname, "coupling": coupling,
+                    "max_amplitude_over_diameter": float(t["amplitude_over_diameter"].max()),
+                    "max_clamp_strain_microstrain": float(np.max(r.clamp_strain) * 1e6),
+                    "at_frequency_hz": float(r.frequency_hz[k]),
+                    "max_fymax_strain_microstrain": float(t["strain_fymax_microstrain"].max()),
+                    "max_damper_clamp_strain_microstrain":
+                        float(np.max(r.damper_clamp_strain) * 1e6)
+                        if r.damper_clamp_strain.size else 0.0})
+    summary = pd.DataFrame(summary)
+    if set(couplings) == {"one-way", "two-way"}:
+        one = summary[summary.coupling == "one-way"].set_index(["curve", "law"])
+        two = summary[summary.coupling == "two-way"].set_index(["curve", "law"])
+        ratio = (two["max_clamp_strain_microstrain"] / one["max_clamp_strain_microstrain"])
+        summary = summary.join(ratio.rename("two_way_over_one_way_strain"), on=["curve", "law"])
+    return summary, pd.concat(detail, ignore_index=True)
+
+
+def damper_test_table(damper, frequency_hz, velocity_m_s=0.1):
+    """Virtual forced-response test of one damper: (table, resonances Hz)."""
+    from sbopt.physics.damper_test import damper_test
+
+    r = damper_test(damper, frequency_hz, velocity_m_s)
+    table = pd.DataFrame({
+        "frequency_hz": r.frequency_hz, "clamp_force_n": np.abs(r.force_n),
+        "impedance_n_s_m": np.abs(r.impedance_n_s_m),
+        "impedance_phase_deg": np.degrees(np.angle(r.impedance_n_s_m)),
+        "power_w": r.power_w, "c_eq_n_s_m": r.c_eq_n_s_m})
+    return table, r.resonances_hz

@@ -177,6 +177,168 @@ def _cmd_optimise(args) -> int:
     return 0
 
 
+def _table_out(table, fmt, output, notes=None, head=""):
+    notes = notes or {}
+    if fmt == "json":
+        body = {"assumptions": notes, **{k: table[k].tolist() for k in table.columns}}
+        _emit(json.dumps(body) + "\n", output)
+    elif fmt == "csv":
+        _emit("".join(f"# {k}: {v}\n" for k, v in notes.items()) + table.to_csv(index=False),
+              output)
+    else:
+        _emit(head + "".join(f"# {k}: {v}\n" for k, v in notes.items())
+              + table.to_string(index=False, float_format=lambda v: f"{v:.4g}") + "\n", output)
+
+
+def _cmd_ebm(args) -> int:
+    from sbopt.analysis import ebm_tables
+    from sbopt.physics.self_damping import LAW_EXPONENTS, REFERENCE_POINT
+    from sbopt.physics.wind_power import CURVES
+
+    span = load_span(args.span)
+    curves = None if args.curve == "all" else [args.curve]
+    laws = None if args.law == "all" else [args.law]
+    if curves and curves[0] not in CURVES:
+        raise UsageError(f"--curve must be all or one of {', '.join(CURVES)}")
+    if laws and laws[0] not in ("thesis-eq-2.8", *LAW_EXPONENTS):
+        raise UsageError("--law must be all, thesis-eq-2.8 or one of " + ", ".join(LAW_EXPONENTS))
+    couplings = ("one-way", "two-way") if args.coupling == "both" else (args.coupling,)
+    if args.wind_max <= args.wind_min:
+        raise UsageError("--wind-max must exceed --wind-min")
+    summary, detail = ebm_tables(span, curves, laws, couplings, args.wind_min, args.wind_max,
+                                 args.strouhal, args.turbulence)
+    notes = {"frequencies": "the natural frequencies of the span with its dampers in the "
+                            f"Strouhal band {args.wind_min:g}-{args.wind_max:g} m/s",
+             "self_damping_k": "published exponents; k anchored to thesis Eq 2.8 at "
+                               f"{REFERENCE_POINT} unless the law is thesis-eq-2.8",
+             "strain": "suspension clamp, exact boundary layer, zero-to-peak"}
+    _table_out(detail if args.detail else summary, args.format, args.output, notes)
+    return 0
+
+
+def _cmd_damper_test(args) -> int:
+    from sbopt.analysis import damper_test_table
+
+    span = load_span(args.span)
+    if not 0 <= args.damper < len(span.dampers):
+        raise UsageError(f"--damper must be 0..{len(span.dampers) - 1} (the span has "
+                         f"{len(span.dampers)} damper(s))")
+    if args.to_hz <= args.from_hz or args.points < 3:
+        raise UsageError("need --to-hz > --from-hz and --points >= 3")
+    f = np.geomspace(args.from_hz, args.to_hz, args.points)
+    table, res = damper_test_table(span.dampers[args.damper], f, args.velocity)
+    notes = {"clamp": f"driven in translation at {args.velocity:g} m/s, rotation held",
+             "resonances_hz": ", ".join(f"{x:.3f}" for x in res)}
+    if args.plot:
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise UsageError("--plot needs matplotlib: pip install -e '.[plots]'") from None
+        fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        ax[0].loglog(table.frequency_hz, table.c_eq_n_s_m)
+        for x in res:
+            ax[0].axvline(x, color="k", lw=0.6, ls=":")
+        ax[0].set_ylabel("equivalent viscous c_d, N s/m")
+        ax[1].semilogx(table.frequency_hz, table.impedance_phase_deg)
+        ax[1].set_ylabel("impedance phase, deg")
+        ax[1].set_xlabel("frequency, Hz")
+        ax[0].set_title(f"Virtual damper test at {args.velocity:g} m/s (Eq 2.2)")
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=120)
+    _table_out(table, args.format, args.output, notes)
+    return 0
+
+
+def _read_csv(path):
+    import pandas as pd
+
+    try:
+        return pd.read_csv(path, comment="#")
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"cannot read {path}: {exc}") from None
+
+
+def _cmd_calibrate(args) -> int:
+    import datetime
+    import hashlib
+
+    digest = hashlib.sha256(open(args.data, "rb").read()).hexdigest() if \
+        __import__("os").path.isfile(args.data) else None
+    data = _read_csv(args.data)
+    stamp = datetime.date.today().isoformat()
+    if args.what == "self-damping":
+        from sbopt.calibration.self_damping import fit_self_damping
+
+        form = args.form
+        need = (["frequency_hz", "amplitude_m", "tension_n", "power_w_per_m"] if form ==
+                "power-law" else ["frequency_hz", "amplitude_pp_over_d", "tension_n",
+                                  "damping_ratio"])
+        missing = [c for c in need if c not in data.columns]
+        if missing:
+            raise UsageError(f"{args.data}: missing column(s) {', '.join(missing)} for form "
+                             f"{form} (needs {', '.join(need)})")
+        fixed = {}
+        for item in args.fix or []:
+            k, _, v = item.partition("=")
+            try:
+                fixed[k] = float(v)
+            except ValueError:
+                raise UsageError(f"--fix takes NAME=VALUE, got {item!r}") from None
+        try:
+            fit = fit_self_damping(form, *(data[c].to_numpy() for c in need), fixed=fixed)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+        cite = (f"sbopt calibrate self-damping {args.data} (sha256 {digest}, "
+                f"{fit.n_records} records, {stamp}), residual RMS {fit.residual_log10_rms:.3g} "
+                "in log10")
+        if form == "power-law":
+            table = {"law": "power-law", "name": "calibrated", "citation": cite,
+                     **{k: fit.constants[k] for k in ("k", "l", "m", "n")}}
+        else:
+            table = {"law": "thesis-eq-2.8", **{k: fit.constants[k] for k in
+                                                ("c", "alpha", "beta", "gamma")}}
+        lines = [f"# {cite}"]
+        for k, (lo, hi) in fit.intervals.items():
+            lines.append(f"# {k} = {fit.constants[k]:.6g}, 95 % interval [{lo:.6g}, {hi:.6g}]")
+        if fit.active_bounds:
+            lines.append(f"# at a physical bound: {', '.join(fit.active_bounds)}")
+        lines.append("[conductor_damping]")
+        for k, v in table.items():
+            lines.append(f"{k} = {json.dumps(v)}")
+    else:
+        from sbopt.calibration.damper import fit_damper
+
+        if not args.span:
+            raise UsageError("calibrate damper needs --span SPAN.toml (the damper to fit)")
+        span = load_span(args.span)
+        if not 0 <= args.damper < len(span.dampers):
+            raise UsageError(f"--damper must be 0..{len(span.dampers) - 1}")
+        col = "power_w" if args.quantity == "power" else "impedance_n_s_m"
+        if "frequency_hz" not in data.columns or col not in data.columns:
+            raise UsageError(f"{args.data}: needs columns frequency_hz and {col}")
+        try:
+            fit = fit_damper(span.dampers[args.damper], data["frequency_hz"].to_numpy(),
+                             data[col].to_numpy(), args.quantity, args.velocity,
+                             args.fit_stiffness)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+        lines = [f"# sbopt calibrate damper {args.data} (sha256 {digest}, {len(data)} records, "
+                 f"{stamp}); residual RMS {fit.residual_log10_rms:.3g} in log10",
+                 "# paste into the damper's [[dampers]] entry",
+                 f"messenger_loss_factor = {fit.messenger_loss_factor:.6g}"]
+        if args.fit_stiffness:
+            lines.append(f"messenger_bending_stiffness = "
+                         f"{fit.messenger_bending_stiffness_n_m2:.6g}")
+    text = "\n".join(lines) + "\n"
+    if args.out:
+        write_text_atomic(args.out, text)
+    sys.stdout.write(text)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sbopt", description="Stockbridge damper placement: "
                                 "exact span model, optimisation and reports.")
@@ -220,6 +382,48 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--jobs", type=int, default=1, help="worker processes (joblib), default 1")
     o.add_argument("--overwrite", action="store_true", help="replace a finished run in --out")
     o.set_defaults(run=_cmd_optimise)
+
+    e = sub.add_parser("ebm", help="energy balance method: amplitudes and strains per wind "
+                                   "power curve and self-damping law, one-way and two-way")
+    e.add_argument("span", help="span file (TOML)")
+    e.add_argument("--curve", default="all", help="wind power curve (default all)")
+    e.add_argument("--law", default="all", help="self-damping law (default all)")
+    e.add_argument("--coupling", choices=("both", "one-way", "two-way"), default="both")
+    e.add_argument("--wind-min", type=_positive("--wind-min"), default=1.0, help="m/s")
+    e.add_argument("--wind-max", type=_positive("--wind-max"), default=7.0, help="m/s")
+    e.add_argument("--strouhal", type=_positive("--strouhal"), default=0.2)
+    e.add_argument("--turbulence", type=float, help="turbulence intensity (CIGRE curve)")
+    e.add_argument("--detail", action="store_true", help="one row per frequency")
+    e.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    e.add_argument("--output", help="write to this file (atomically)")
+    e.set_defaults(run=_cmd_ebm)
+
+    t = sub.add_parser("damper-test", help="virtual forced-response test of a damper "
+                                           "(IEC 61897 / IEEE 664)")
+    t.add_argument("span", help="span file holding the damper")
+    t.add_argument("--damper", type=int, default=0, help="damper index (default 0)")
+    t.add_argument("--velocity", type=_positive("--velocity"), default=0.1, help="m/s")
+    t.add_argument("--from-hz", type=_positive("--from-hz"), default=3.0)
+    t.add_argument("--to-hz", type=_positive("--to-hz"), default=150.0)
+    t.add_argument("--points", type=int, default=400)
+    t.add_argument("--plot", help="also write a PNG plot here")
+    t.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    t.add_argument("--output", help="write to this file (atomically)")
+    t.set_defaults(run=_cmd_damper_test)
+
+    c = sub.add_parser("calibrate", help="fit a self-damping law or a damper to test data")
+    c.add_argument("what", choices=("self-damping", "damper"))
+    c.add_argument("data", help="CSV of test records ('#' lines are comments)")
+    c.add_argument("--form", choices=("power-law", "eq-2.8"), default="power-law",
+                   help="self-damping: P/L = k y^l f^m / T^n or thesis Eq 2.8")
+    c.add_argument("--fix", action="append", help="hold an exponent, NAME=VALUE (repeatable)")
+    c.add_argument("--span", help="damper: span file holding the damper to fit")
+    c.add_argument("--damper", type=int, default=0)
+    c.add_argument("--quantity", choices=("power", "impedance"), default="power")
+    c.add_argument("--velocity", type=_positive("--velocity"), default=0.1, help="m/s")
+    c.add_argument("--fit-stiffness", action="store_true", help="also fit the messenger EI")
+    c.add_argument("--out", help="write the cited data file (TOML) here")
+    c.set_defaults(run=_cmd_calibrate)
     return p
 
 

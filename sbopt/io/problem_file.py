@@ -84,7 +84,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         span = load_span(path)
     else:
         span = parse_span({k: v for k, v in data.items() if k in SPAN_TABLES}, source,
-                          extra_tables=())
+                          extra_tables=(), base_dir=base_dir)
     length = span.length_m
     if "damper" in data:
         damper = parse_damper_type(r.table(data, "damper", ""), source, "damper.", length)
@@ -123,15 +123,23 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
 
     e = r.table(data, "excitation", "", required=False)
     r.keys(e, "excitation.", {"kind", "amplitude", "position", "amplitude_per_length",
-                              "lift_coefficient", "air_density", "damping"})
-    kind = r.string(e, "kind", "excitation.", choices=("point-force", "distributed")) \
+                              "lift_coefficient", "air_density", "damping", "wind_power_curve",
+                              "turbulence_intensity"})
+    kind = r.string(e, "kind", "excitation.", choices=("point-force", "distributed", "ebm")) \
         or "point-force"
+    from sbopt.physics.wind_power import CURVES
+
+    wind_curve = r.string(e, "wind_power_curve", "excitation.", choices=tuple(CURVES)) or "cigre"
+    iu = r.number(e, "turbulence_intensity", "excitation.", "(dimensionless)", required=False,
+                  strict=False)
+    if iu is not None and wind_curve != "cigre":
+        r.fail("excitation.turbulence_intensity", "applies to the cigre curve only")
     e0 = Excitation()
     pos = r.number(e, "position", "excitation.", "m", required=False)
     if pos is not None and not 0 < pos < length:
         r.fail("excitation.position", f"must lie inside the span (0, {length:g}) m")
-    law = (_damping_law(r, r.table(e, "damping", "excitation."), "excitation.damping.")
-           if "damping" in e else span.conductor_damping)
+    law = (_damping_law(r, r.table(e, "damping", "excitation."), "excitation.damping.",
+                        span.conductor, base_dir) if "damping" in e else span.conductor_damping)
     excitation = Excitation(
         kind, r.number(e, "amplitude", "excitation.", "N", required=False,
                        default=e0.amplitude_n),
@@ -139,7 +147,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         r.number(e, "lift_coefficient", "excitation.", "(dimensionless)", required=False,
                  default=e0.lift_coefficient),
         r.number(e, "air_density", "excitation.", "kg/m^3", required=False,
-                 default=e0.air_density_kg_m3), law)
+                 default=e0.air_density_kg_m3), law, wind_curve, iu)
 
     d = r.table(data, "design", "", required=False)
     r.keys(d, "design.", {"dampers_per_end", "position_min", "position_max",

@@ -165,20 +165,52 @@ def _extent(damper, length):
             damper.position_m + plus.messenger_length_m)
 
 
-def _damping_law(r: _Reader, dt, path):
-    law = r.string(dt, "law", path, choices=("constant", "thesis-eq-2.8"))
+def _damping_law(r: _Reader, dt, path, conductor=None, base_dir=None):
+    from sbopt.physics.self_damping import LAW_EXPONENTS, PowerLawSelfDamping, self_damping_law
+
+    if "file" in dt:  # a data file written by `sbopt calibrate`, holding [conductor_damping]
+        r.keys(dt, path, {"file"})
+        name = dt["file"]
+        if not isinstance(name, str):
+            r.fail(f"{path}file", "must be a path (string)")
+        target = Path(base_dir or ".") / name
+        try:
+            other = tomllib.loads(target.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            r.fail(f"{path}file", f"cannot read {target}: {exc}")
+        inner = other.get("conductor_damping")
+        if not isinstance(inner, dict) or "file" in inner:
+            r.fail(f"{path}file", f"{target} must hold a [conductor_damping] table (no file key)")
+        return _damping_law(_Reader(str(target)), inner, "conductor_damping.", conductor)
+
+    named = tuple(LAW_EXPONENTS)
+    law = r.string(dt, "law", path, choices=("constant", "thesis-eq-2.8", "power-law") + named)
     if law in (None, "constant"):
         r.keys(dt, path, {"law", "ratio"})
         return ConstantDamping(r.number(dt, "ratio", path, "(dimensionless)", required=False,
                                         default=0.006, strict=False))
-    r.keys(dt, path, {"law", "c", "alpha", "beta", "gamma"})
-    d0 = ThesisSelfDamping()
-    return ThesisSelfDamping(*(r.number(dt, k, path, "(see thesis Eq 2.8)", required=False,
-                                        default=getattr(d0, k), strict=False)
-                               for k in ("c", "alpha", "beta", "gamma")))
+    if law == "thesis-eq-2.8":
+        r.keys(dt, path, {"law", "c", "alpha", "beta", "gamma"})
+        d0 = ThesisSelfDamping()
+        return ThesisSelfDamping(*(r.number(dt, k, path, "(see thesis Eq 2.8)", required=False,
+                                            default=getattr(d0, k), strict=False)
+                                   for k in ("c", "alpha", "beta", "gamma")))
+    if conductor is None:
+        r.fail(f"{path}law", "power-law damping needs the conductor")
+    if law in named:
+        r.keys(dt, path, {"law"})
+        return self_damping_law(law, conductor)
+    r.keys(dt, path, {"law", "k", "l", "m", "n", "name", "citation"})
+    return PowerLawSelfDamping(
+        r.string(dt, "name", path) or "power-law", r.string(dt, "citation", path) or "",
+        r.number(dt, "k", path, "W/m per m^l Hz^m N^-n (y in m, f in Hz, T in N)"),
+        r.number(dt, "l", path, "(dimensionless)"), r.number(dt, "m", path, "(dimensionless)"),
+        r.number(dt, "n", path, "(dimensionless)", strict=False),
+        conductor.mass_per_length_kg_m, conductor.diameter_m, "given in the file")
 
 
-def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=()) -> Span:
+def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=(),
+               base_dir=None) -> Span:
     """Build a Span from parsed TOML/JSON tables; raises SpanFileError on any problem.
 
     extra_tables: further top-level keys the caller handles itself (problem files).
@@ -211,7 +243,7 @@ def parse_span(data: dict[str, Any], source: str = "<input>", extra_tables=()) -
         r.fail("span.tension", f"{tension:g} N is not below the conductor's rated tensile "
                f"strength {rts:g} N; lower the tension (typical: 15-25 % RTS)")
     damping = _damping_law(r, r.table(data, "conductor_damping", "", required=False),
-                           "conductor_damping.")
+                           "conductor_damping.", conductor, base_dir)
     raw = data.get("dampers", [])
     if not isinstance(raw, list):
         r.fail("dampers", "must be an array of tables, written [[dampers]]")
@@ -248,7 +280,7 @@ def load_span(path) -> Span:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpanFileError("<toml>", f"malformed TOML: {exc}", str(path)) from None
-    return parse_span(data, str(path))
+    return parse_span(data, str(path), base_dir=path.parent)
 
 
 def _arm_dict(arm: DamperArm):
@@ -271,6 +303,9 @@ def span_to_dict(span: Span) -> dict[str, Any]:
     law = span.conductor_damping
     if isinstance(law, ConstantDamping):
         damping = {"law": "constant", "ratio": law.ratio}
+    elif not isinstance(law, ThesisSelfDamping):
+        damping = {"law": "power-law", "name": law.name, "citation": law.citation, "k": law.k,
+                   "l": law.l, "m": law.m, "n": law.n}
     else:
         damping = {"law": "thesis-eq-2.8", "c": law.c, "alpha": law.alpha, "beta": law.beta,
                    "gamma": law.gamma}

@@ -41,7 +41,8 @@ def balance_amplitude(wind, loss, y_max_m, n_grid=400):
     """Largest y in (0, y_max] where ``wind(y) - loss(y)`` crosses from + to - (per row).
 
     wind, loss: callables of y ``(N, G)`` returning ``(N, G)`` powers (W). y_max_m: ``(N,)``.
-    Rows with no crossing (the wind never beats the losses) give 0.
+    Rows with no crossing (the wind never beats the losses) give 0, and so do equilibria
+    below ``1e-6 y_max`` (nanometre amplitudes: no vibration worth the name).
     """
     y_max_m = np.asarray(y_max_m, dtype=float)
     grid = y_max_m[:, None] * np.geomspace(1e-6, 1.0, n_grid)[None, :]
@@ -174,3 +175,38 @@ def ebm_two_way(span: Span, curve: WindPowerCurve, law: PowerLawSelfDamping,
         cd * y**2, bl,
         _strain.fymax_strain(f, y0, diam, c.mass_per_length_kg_m, c.bending_stiffness_n_m2),
         dcs)
+
+
+def balance_from_table(wind, self_loss, damper_coefficient, frequency_hz, y_max_m,
+                       n_grid=400, polish=8):
+    """One-way balance for many damper coefficients at once: ``(B, F)`` amplitudes, m.
+
+    wind(y, f), self_loss(y, f): powers (W) for y, f broadcast together. damper_coefficient:
+    ``(B, F)`` W/m^2 (damper power / y^2). The balance ``g(y) = (wind - self)/y^2 = c_d`` is
+    tabulated once per frequency on a log grid of y, the largest crossing found per row and
+    then polished by a few Illinois steps on the exact functions.
+    """
+    f = np.asarray(frequency_hz, dtype=float).reshape(1, -1)
+    cd = np.asarray(damper_coefficient, dtype=float)
+    y = y_max_m * np.geomspace(1e-6, 1.0, n_grid)
+    yy = y[None, :]
+    g = (wind(yy, f.T) - self_loss(yy, f.T)) / yy**2  # (F, G)
+    above = g[None, :, :] > cd[..., None]
+    cross = above[..., :-1] & ~above[..., 1:]
+    has = cross.any(axis=-1)
+    i = np.where(has, n_grid - 2 - np.argmax(cross[..., ::-1], axis=-1), 0)
+    fi = np.broadcast_to(np.arange(g.shape[0]), i.shape)
+    lo, hi = y[i], y[i + 1]
+    h = lambda yv: wind(yv, f) - self_loss(yv, f) - cd * yv**2  # noqa: E731
+    hlo, hhi = h(lo), h(hi)
+    g0, g1 = g[fi, i], g[fi, i + 1]
+    t = np.clip((g0 - cd) / np.where(g0 != g1, g0 - g1, 1.0), 0.0, 1.0)
+    x = np.exp(np.log(lo) + t * (np.log(hi) - np.log(lo)))
+    for _ in range(polish):
+        hx = h(x)
+        pos = hx > 0
+        lo, hlo = np.where(pos, x, lo), np.where(pos, hx, hlo)
+        hi, hhi = np.where(pos, hi, x), np.where(pos, hhi, hx)
+        den = np.where(hlo != hhi, hlo - hhi, 1.0)
+        x = np.clip(lo + (hi - lo) * hlo / den, lo, hi)
+    return np.where(has, x, 0.0)

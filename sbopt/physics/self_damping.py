@@ -119,3 +119,23 @@ def convert_k(k: float, l: float, n: float, diameter_m: float, *, to_y_over_d=Fa
     if to_kilonewton:
         out /= 1000.0**n  # T^-n = (T_kN)^-n 1000^-n
     return out
+
+
+def as_power_law(law, conductor: Conductor) -> PowerLawSelfDamping:
+    """Any conductor damping law as a power law for the EBM.
+
+    A constant ratio zeta is ``P/L = 4 pi^3 zeta m f^3 y^2`` exactly (l = 2, m = 3, n = 0);
+    the thesis's Eq 2.8 as :func:`thesis_power_law`; a power law is returned unchanged.
+    """
+    from sbopt.physics.damping import ConstantDamping
+
+    if isinstance(law, PowerLawSelfDamping):
+        return law
+    if isinstance(law, ThesisSelfDamping):
+        return thesis_power_law(conductor, law)
+    if isinstance(law, ConstantDamping):
+        return PowerLawSelfDamping(
+            f"constant-zeta-{law.ratio:g}", "constant damping ratio",
+            4 * np.pi**3 * law.ratio * conductor.mass_per_length_kg_m, 2.0, 3.0, 0.0,
+            conductor.mass_per_length_kg_m, conductor.diameter_m, "exact for a constant ratio")
+    raise TypeError(f"cannot express {law!r} as a power law")

@@ -57,9 +57,11 @@ class WindBand:
 class Excitation:
     """How the conductor is driven at the Strouhal frequency of each wind speed.
 
-    kind: "point-force" (amplitude_n N at position_m, default mid-span: the thesis's F0) or
+    kind: "point-force" (amplitude_n N at position_m, default mid-span: the thesis's F0),
     "distributed" (uniform lift, amplitude_n_per_m N/m, or if None the wind lift
-    ``0.5 rho v^2 D C_L`` with v the Strouhal wind speed of each frequency).
+    ``0.5 rho v^2 D C_L`` with v the Strouhal wind speed of each frequency), or "ebm" (the
+    energy balance method, one-way: wind_power_curve against the self-damping of `damping`
+    and the dampers' dissipation; turbulence_intensity for the CIGRE curve).
     damping: the conductor's damping law.
     """
 
@@ -70,6 +72,8 @@ class Excitation:
     lift_coefficient: float = 1.2
     air_density_kg_m3: float = 1.225
     damping: DampingLaw = field(default_factory=ConstantDamping)
+    wind_power_curve: str = "cigre"
+    turbulence_intensity: float | None = None
 
 
 @dataclass(frozen=True)
@@ -264,6 +268,8 @@ class _Evaluator:
             raise ValueError("two dampers (or a damper and the force) share a position")
         ka, kb = xa.shape[1], xb.shape[1]
         self.nd = ka + kb
+        self.distance = np.concatenate([layouts.end_a_m, layouts.end_b_m], axis=1)
+        self.end_sign = np.concatenate([np.ones((b, ka)), -np.ones((b, kb))], axis=1)
         self.damper_nodes = rank[:, : self.nd] + 1
         if problem.excitation.kind == "point-force":
             self.force_node = rank[:, self.nd] + 1
@@ -293,8 +299,54 @@ class _Evaluator:
         v = f_hz * c.diameter_m / self.p.wind.strouhal_number
         return [], 0.5 * ex.air_density_kg_m3 * v**2 * c.diameter_m * ex.lift_coefficient
 
+    def solve_ebm(self, f_hz):
+        """One-way energy balance per layout and frequency (see :mod:`sbopt.physics.ebm`)."""
+        from sbopt.physics.beam import wavenumbers
+        from sbopt.physics.ebm import balance_from_table
+        from sbopt.physics.self_damping import as_power_law
+        from sbopt.physics.wind_power import curve
+
+        p, span = self.p, self.p.span
+        c = span.conductor
+        ex = p.excitation
+        wind_curve = curve(ex.wind_power_curve, ex.turbulence_intensity)
+        law = as_power_law(ex.damping, c)
+        b = self.positions.shape[0]
+        f = np.broadcast_to(f_hz, (b,) + np.shape(f_hz)[1:])
+        omega = TWO_PI * f
+        alpha = wavenumbers(omega, span.tension_n, c.bending_stiffness_n_m2,
+                            c.mass_per_length_kg_m)[0].real
+        blocks = self.blocks(omega)  # (B, F, nd, 2, 2)
+        s = self.distance[:, None, :]
+        q = np.stack([np.sin(alpha[..., None] * s),
+                      self.end_sign[:, None, :] * alpha[..., None] * np.cos(alpha[..., None] * s)],
+                     axis=-1).astype(complex)
+        cd = 0.5 * omega * np.imag(np.einsum("bfji,bfjik,bfjk->bf", np.conj(q), blocks, q))
+        length, d, t = span.length_m, c.diameter_m, span.tension_n
+        if f.shape[0] == 1 or np.all(f == f[:1]):
+            y0 = balance_from_table(lambda y, fr: wind_curve.power_w(y, fr, d, length),
+                                    lambda y, fr: length * law.power_per_length_w_m(y, fr, t),
+                                    cd, f[0], 2.0 * d)
+        else:  # refinement frequencies differ per layout: one table per row
+            y0 = np.stack([balance_from_table(
+                lambda y, fr: wind_curve.power_w(y, fr, d, length),
+                lambda y, fr: length * law.power_per_length_w_m(y, fr, t),
+                cd[i:i + 1], f[i], 2.0 * d)[0] for i in range(f.shape[0])])
+        out = {"clamp_strain": _strain.boundary_layer_strain(alpha * y0, d, t,
+                                                             c.bending_stiffness_n_m2) * 1e6,
+               "amplitude_over_diameter": y0 / d}
+        sin = np.abs(np.sin(alpha[..., None] * s))
+        out["damper_clamp_strain"] = (_strain.curvature_strain(
+            alpha[..., None] ** 2 * y0[..., None] * sin, d) * 1e6).max(axis=-1) \
+            if self.nd else np.zeros(f.shape)
+        out["damper_clamp_displacement"] = (y0[..., None] * sin * 1e3).max(axis=-1) \
+            if self.nd else np.zeros(f.shape)
+        return out
+
     def solve(self, f_hz):
         """Per-frequency metrics, dict of ``(B, F)`` arrays, at f_hz ``(B or 1, F)``."""
+        if self.p.excitation.kind == "ebm":
+            return self.solve_ebm(np.asarray(f_hz, dtype=float))
         p, span = self.p, self.p.span
         c = span.conductor
         omega = TWO_PI * f_hz

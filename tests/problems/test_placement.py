@@ -195,3 +195,22 @@ def test_clamp_motion_limit_below_10_hz_as_a_sub_band_constraint():
     both = np.maximum(m["max_damper_clamp_displacement_below10hz_mm"],
                       m["max_damper_clamp_displacement_above10hz_mm"])
     assert np.allclose(both, m["max_damper_clamp_displacement_mm"], rtol=0.01)
+
+
+def test_ebm_excitation_matches_the_direct_energy_balance():
+    """Issue 5: placement problems accept the EBM (one-way) as their excitation."""
+    from sbopt.physics.ebm import ebm_one_way
+    from sbopt.physics.self_damping import as_power_law
+    from sbopt.physics.wind_power import CURVES
+
+    p = problem(SPAN_366, excitation=Excitation(kind="ebm", wind_power_curve="pon-1989"),
+                objectives=("max_clamp_strain_microstrain", "max_amplitude_over_diameter"))
+    lay = Layouts(np.array([[2.7]]), np.array([[1.15]]), np.array([[0]]), np.array([[0]]))
+    grid = p.frequency_grid_hz()[::9]
+    got = evaluate_layouts(p, lay, grid_hz=grid, refine=False)
+    r = ebm_one_way(SPAN_366, grid, CURVES["pon-1989"],
+                    as_power_law(p.excitation.damping, SPAN_366.conductor))
+    assert got["max_clamp_strain_microstrain"][0] == pytest.approx(r.clamp_strain.max() * 1e6,
+                                                                   rel=1e-6)
+    assert got["max_amplitude_over_diameter"][0] == pytest.approx(
+        r.amplitude_m.max() / SPAN_366.conductor.diameter_m, rel=1e-6)

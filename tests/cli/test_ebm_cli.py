@@ -1,0 +1,82 @@
+"""`sbopt ebm`, `sbopt damper-test`, `sbopt calibrate` (issue 5)."""
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from sbopt.cli.main import main
+from sbopt.io.span_file import load_span
+from sbopt.physics.self_damping import LAW_EXPONENTS, PowerLawSelfDamping
+from sbopt.physics.wind_power import CURVES
+from tests.conftest import PROBLEMS
+
+
+@pytest.mark.parametrize("span", ["thesis-test-span-27840N.toml",
+                                  "thesis-366m-two-dampers.toml"])
+def test_ebm_for_every_curve_and_law(span, capsys):
+    """Issue 5: EBM amplitudes and strains for the test span and the 366 m span, for every
+    wind power curve and damping law, one-way and two-way."""
+    assert main(["ebm", str(PROBLEMS / span), "--format", "json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    n = len(CURVES) * (1 + len(LAW_EXPONENTS)) * 2
+    assert len(obj["curve"]) == n
+    assert set(obj["curve"]) == set(CURVES) and set(obj["coupling"]) == {"one-way", "two-way"}
+    strain = np.array(obj["max_clamp_strain_microstrain"])
+    assert np.all(np.isfinite(strain)) and np.any(strain > 0)
+    assert "two_way_over_one_way_strain" in obj
+
+
+def test_ebm_detail_csv(tmp_path):
+    out = tmp_path / "ebm.csv"
+    assert main(["ebm", str(PROBLEMS / "thesis-test-span-27840N.toml"), "--curve", "cigre",
+                 "--law", "noiseux-1991", "--detail", "--format", "csv", "--output",
+                 str(out)]) == 0
+    rows = [r for r in out.read_text().splitlines() if not r.startswith("#")]
+    assert rows[0].startswith("curve,law,coupling,frequency_hz")
+    assert len(rows) > 20
+    assert main(["ebm", str(PROBLEMS / "thesis-test-span-27840N.toml"), "--curve",
+                 "nonesuch"]) == 2
+
+
+def test_damper_test_cli_with_plot(tmp_path, capsys):
+    png = tmp_path / "d.png"
+    assert main(["damper-test", str(PROBLEMS / "thesis-test-span-27840N.toml"), "--plot",
+                 str(png), "--format", "json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert len(obj["assumptions"]["resonances_hz"].split(",")) == 4
+    assert png.stat().st_size > 1000
+    assert main(["damper-test", str(PROBLEMS / "thesis-test-span-27840N.toml"),
+                 "--damper", "3"]) == 2
+
+
+def test_calibrate_self_damping_writes_a_file_a_span_can_name(tmp_path, capsys):
+    out = tmp_path / "drake-damping.toml"
+    assert main(["calibrate", "self-damping",
+                 str(PROBLEMS / "calibration-self-damping-synthetic.csv"), "--out",
+                 str(out)]) == 0
+    table = tomllib.loads(out.read_text())["conductor_damping"]
+    assert table["law"] == "power-law" and abs(table["l"] - 2.44) < 0.02
+    span_text = (PROBLEMS / "thesis-test-span-27840N.toml").read_text()
+    span_text = span_text.replace('law = "constant"\nratio = 0.006', f'file = "{out.name}"')
+    span_file = tmp_path / "span.toml"
+    span_file.write_text(span_text)
+    law = load_span(span_file).conductor_damping
+    assert isinstance(law, PowerLawSelfDamping) and law.k == pytest.approx(table["k"])
+    capsys.readouterr()
+    assert main(["response", str(span_file), "--points", "5", "--format", "json"]) == 0
+    assert "calibrated" in json.loads(capsys.readouterr().out)["assumptions"]["conductor_damping"]
+
+
+def test_calibrate_damper_and_errors(tmp_path, capsys):
+    assert main(["calibrate", "damper", str(PROBLEMS / "calibration-damper-synthetic.csv"),
+                 "--span", str(PROBLEMS / "thesis-test-span-27840N.toml")]) == 0
+    text = capsys.readouterr().out
+    eta = float(text.split("messenger_loss_factor = ")[1].split()[0])
+    assert abs(eta - 0.12) < 0.004
+    assert main(["calibrate", "damper", str(PROBLEMS / "calibration-damper-synthetic.csv")]) == 2
+    bad = tmp_path / "bad.csv"
+    bad.write_text("frequency_hz,amplitude_m\n10,0.001\n")
+    assert main(["calibrate", "self-damping", str(bad)]) == 2
+    assert "missing column" in capsys.readouterr().err
