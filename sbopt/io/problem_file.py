@@ -35,13 +35,13 @@ from typing import Any
 
 from sbopt.io.span_file import (SPAN_TABLES, SpanFileError, _damping_law, _Reader, load_span,
                                 parse_damper_type, parse_span)
-from sbopt.problems.placement import Design, Excitation, PlacementProblem, WindBand
+from sbopt.problems.placement import Design, Excitation, Fatigue, PlacementProblem, WindBand
 from sbopt.solvers.settings import SolverSettings
 
 __all__ = ["load_problem", "parse_problem", "ProblemFile"]
 
 _TOP = {"name", "span", "damper", "wind", "excitation", "design", "objectives", "constraints",
-        "solver"}
+        "solver", "fatigue"}
 
 
 class ProblemFile:
@@ -174,6 +174,25 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         r.string(d, "loop_length_form", "design.", choices=("taut-beam", "string"))
         or "taut-beam")
 
+    fatigue = None
+    if "fatigue" in data:
+        ft = r.table(data, "fatigue", "")
+        r.keys(ft, "fatigue.", {"weibull_shape", "weibull_scale", "layers", "time_fraction"})
+        f0 = Fatigue()
+        fatigue = Fatigue(
+            r.number(ft, "weibull_shape", "fatigue.", "(dimensionless)", required=False,
+                     default=f0.weibull_shape),
+            r.number(ft, "weibull_scale", "fatigue.", "m/s", required=False,
+                     default=f0.weibull_scale_m_s),
+            r.string(ft, "layers", "fatigue.", choices=("multi-layer", "single-layer"))
+            or f0.layers,
+            r.number(ft, "time_fraction", "fatigue.", "(dimensionless)", required=False,
+                     default=1.0))
+        if not 0 < fatigue.time_fraction <= 1:
+            r.fail("fatigue.time_fraction", "must lie in (0, 1]")
+        if span.conductor.outer_wire_diameter_m is None:
+            r.fail("fatigue", "needs conductor.outer_wire_diameter (Poffenberger-Swart stress)")
+
     o = r.table(data, "objectives", "", required=False)
     r.keys(o, "objectives.", {"minimise", "strain_method", "grid_factor", "peaks_refined"})
     names = o.get("minimise", ["max_clamp_strain_microstrain"])
@@ -191,7 +210,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         grid_factor=r.number(o, "grid_factor", "objectives.", "(dimensionless)",
                              required=False, default=0.5),
         peaks_refined=_int(r, o, "peaks_refined", "objectives.", 3),
-        name=str(data.get("name", Path(source).stem)))
+        name=str(data.get("name", Path(source).stem)), fatigue=fatigue)
     known = set(problem.metric_names())
     for i, n in enumerate(names):
         if n not in known:
@@ -200,6 +219,9 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     for k, _ in constraints:
         if k not in known:
             r.fail(f"constraints.{k}", "unknown metric; known: " + ", ".join(sorted(known)))
+    if fatigue is None and any(n.startswith("fatigue_") for n in
+                               list(names) + [k for k, _ in constraints]):
+        r.fail("fatigue", "fatigue metrics need a [fatigue] table (weibull_shape, weibull_scale)")
     n_lo, n_hi = design.count_range
     if "damper_count" in names and n_lo == n_hi:
         r.fail("objectives.minimise", "damper_count is an objective only when "

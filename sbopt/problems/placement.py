@@ -27,7 +27,7 @@ from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.damping import ConstantDamping, DampingLaw
 from sbopt.physics.span import Span
 
-__all__ = ["WindBand", "Excitation", "Design", "PlacementProblem", "Layouts", "METRICS",
+__all__ = ["WindBand", "Excitation", "Design", "Fatigue", "PlacementProblem", "Layouts", "METRICS",
            "evaluate_layouts", "loop_length_m", "flipped", "NaNObjectiveError"]
 
 TWO_PI = 2.0 * np.pi
@@ -101,6 +101,18 @@ class Design:
         return (d, d) if isinstance(d, int) else (int(d[0]), int(d[1]))
 
 
+@dataclass(frozen=True)
+class Fatigue:
+    """Wind statistics for the fatigue metrics: Weibull shape k and scale c (m/s), conductor
+    layers ("multi-layer" or "single-layer" ACSR safe border line), time_fraction of the year
+    with aeolian vibration."""
+
+    weibull_shape: float = 2.0
+    weibull_scale_m_s: float = 4.0
+    layers: str = "multi-layer"
+    time_fraction: float = 1.0
+
+
 METRICS = ("max_clamp_strain_microstrain", "max_damper_clamp_strain_microstrain",
            "max_amplitude_over_diameter", "max_damper_clamp_displacement_mm", "damper_count")
 """Band metrics; ``max_clamp_strain_<sub-band>_microstrain`` etc. exist for each sub-band."""
@@ -127,6 +139,7 @@ class PlacementProblem:
     grid_factor: float = 0.5
     peaks_refined: int = 3
     name: str = "problem"
+    fatigue: Fatigue | None = None
 
     # ---- frequency bands ------------------------------------------------------------------
     def band_hz(self, v_min=None, v_max=None) -> tuple[float, float]:
@@ -334,7 +347,7 @@ class _Evaluator:
                 cd[i:i + 1], f[i], 2.0 * d)[0] for i in range(f.shape[0])])
         out = {"clamp_strain": _strain.boundary_layer_strain(alpha * y0, d, t,
                                                              c.bending_stiffness_n_m2) * 1e6,
-               "amplitude_over_diameter": y0 / d}
+               "amplitude_over_diameter": y0 / d, "clamp_slope": alpha * y0}
         sin = np.abs(np.sin(alpha[..., None] * s))
         out["damper_clamp_strain"] = (_strain.curvature_strain(
             alpha[..., None] ** 2 * y0[..., None] * sin, d) * 1e6).max(axis=-1) \
@@ -386,6 +399,7 @@ class _Evaluator:
         else:
             raise ValueError(f"unknown strain method {method!r}")
         out["clamp_strain"] = np.broadcast_to(eps * 1e6, amp.shape)
+        out["clamp_slope"] = slopes.max(axis=-1)
         ds = np.zeros(amp.shape)
         dd = np.zeros(amp.shape)
         for j in range(self.nd):
@@ -417,6 +431,25 @@ def _split_metric(problem, name):
     raise ValueError(f"unknown metric {name!r}; known: {', '.join(problem.metric_names())}")
 
 
+def _fatigue_damage(problem: PlacementProblem, grid, slope):
+    """Miner damage per year from the clamp slope per frequency (Poffenberger-Swart stress)."""
+    from sbopt.physics.fatigue import yearly_damage
+
+    c, t = problem.span.conductor, problem.span.tension_n
+    if problem.fatigue is None:
+        raise ValueError("fatigue metrics need a [fatigue] table (Weibull wind statistics)")
+    if c.outer_wire_diameter_m is None:
+        raise ValueError("fatigue metrics need conductor.outer_wire_diameter")
+    yb = _strain.poffenberger_swart_amplitude_m(slope, t, c.bending_stiffness_n_m2)
+    eps = _strain.poffenberger_swart_strain(yb, c.outer_wire_diameter_m, t,
+                                            c.bending_stiffness_n_m2)
+    stress_mpa = eps * c.outer_wire_youngs_modulus_pa / 1e6
+    v = grid * c.diameter_m / problem.wind.strouhal_number
+    fa = problem.fatigue
+    return yearly_damage(grid, stress_mpa, v, fa.weibull_shape, fa.weibull_scale_m_s, fa.layers,
+                         fa.time_fraction)
+
+
 def _parabola_vertex(f, y):
     """Vertex abscissa of the parabola through three points per row (f, y: ``(..., 3)``)."""
     f0, f1, f2 = f[..., 0], f[..., 1], f[..., 2]
@@ -444,7 +477,8 @@ def evaluate_layouts(problem: PlacementProblem, layouts: Layouts, metrics=None,
     values = ev.solve(grid[None, :])
     bands = problem.bands()
     out: dict[str, np.ndarray] = {}
-    wanted = [(m, *_split_metric(problem, m)) for m in metrics if m != "damper_count"]
+    wanted = [(m, *_split_metric(problem, m)) for m in metrics
+              if m not in ("damper_count", "fatigue_damage_per_year", "fatigue_life_years")]
     # refine the largest grid peaks of every wanted (quantity, band) pair in one batched call
     brackets = []
     for name, qty, band in wanted:
@@ -503,6 +537,10 @@ def evaluate_layouts(problem: PlacementProblem, layouts: Layouts, metrics=None,
             col += n_p
     if "damper_count" in metrics:
         out["damper_count"] = np.full(layouts.size, float(ev.nd))
+    if {"fatigue_damage_per_year", "fatigue_life_years"} & set(metrics):
+        dmg = _fatigue_damage(problem, grid, values["clamp_slope"])
+        out["fatigue_damage_per_year"] = dmg
+        out["fatigue_life_years"] = 1.0 / np.maximum(dmg, 1e-300)
     for name, val in out.items():
         if not np.all(np.isfinite(val)):
             raise NaNObjectiveError(f"metric {name} is not finite for some layouts")

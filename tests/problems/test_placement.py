@@ -214,3 +214,17 @@ def test_ebm_excitation_matches_the_direct_energy_balance():
                                                                    rel=1e-6)
     assert got["max_amplitude_over_diameter"][0] == pytest.approx(
         r.amplitude_m.max() / SPAN_366.conductor.diameter_m, rel=1e-6)
+
+
+def test_fatigue_metrics_of_a_layout():
+    from sbopt.problems.placement import Fatigue
+
+    p = problem(SPAN_366, excitation=Excitation(kind="ebm"), fatigue=Fatigue(2.0, 4.0),
+                objectives=("fatigue_damage_per_year", "fatigue_life_years"))
+    m = evaluate_layouts(p, random_layouts(p, 3))
+    assert np.all(m["fatigue_damage_per_year"] > 0)
+    assert np.allclose(m["fatigue_life_years"] * m["fatigue_damage_per_year"], 1.0)
+    bare = problem(SPAN_366, excitation=Excitation(kind="ebm"), fatigue=Fatigue(2.0, 4.0),
+                   objectives=("fatigue_damage_per_year",))
+    far = Layouts(np.array([[4.6]]), np.array([[4.6]]), np.array([[1]]), np.array([[1]]))
+    assert evaluate_layouts(bare, far)["fatigue_damage_per_year"][0] > 0
