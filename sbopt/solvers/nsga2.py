@@ -74,12 +74,65 @@ class _History(Callback):
             self.progress(row)
 
 
+def _rule_designs(problem: PlacementProblem) -> list[dict]:
+    """The rule-of-thumb layouts that fit the design space, as designs (initial members)."""
+    from sbopt.problems.baselines import baselines
+
+    lo, hi = problem.position_bounds_m()
+    d = problem.design
+    n_min, n_max = d.count_range
+    out = []
+    for b in baselines(problem):
+        k = len(b.end_a_m)
+        if not n_min <= k <= n_max or len(b.end_b_m) != k:
+            continue
+        if not all(lo <= x <= hi for x in b.end_a_m + b.end_b_m):
+            continue
+        if not d.orientation_variable and any(b.flip_a + b.flip_b):
+            continue
+        if d.arrangement == "symmetric":
+            if b.end_a_m != b.end_b_m or b.flip_a != b.flip_b:
+                continue
+            x = {f"s{i}": float(b.end_a_m[i]) for i in range(k)}
+            if d.orientation_variable:
+                x.update({f"fs{i}": bool(b.flip_a[i]) for i in range(k)})
+        else:
+            x = {f"a{i}": float(b.end_a_m[i]) for i in range(k)}
+            x.update({f"b{i}": float(b.end_b_m[i]) for i in range(k)})
+            if d.orientation_variable:
+                x.update({f"fa{i}": bool(b.flip_a[i]) for i in range(k)})
+                x.update({f"fb{i}": bool(b.flip_b[i]) for i in range(k)})
+        for i in range(k, n_max):  # unused slots of a count variable: fill inside the window
+            for e in (("s",) if d.arrangement == "symmetric" else ("a", "b")):
+                x[f"{e}{i}"] = hi
+                if d.orientation_variable:
+                    x[f"f{e}{i}"] = False
+        if n_min != n_max:
+            x["n"] = k
+        out.append(x)
+    return out
+
+
 def run_nsga2(problem: PlacementProblem, settings: SolverSettings, parallel=None,
-              n_chunks: int = 1, progress=None) -> OptimisationResult:
-    """Pareto set of a placement problem. progress: callable(row) after each generation."""
+              n_chunks: int = 1, progress=None, seed_with_rules: bool = True
+              ) -> OptimisationResult:
+    """Pareto set of a placement problem. progress: callable(row) after each generation.
+
+    seed_with_rules: start from the rule-of-thumb layouts that fit the design space (plus
+    random members), so the front is never worse than the rules it is compared with.
+    """
+    from pymoo.core.population import Population
+
     adapter = _PymooAdapter(problem, parallel, n_chunks)
     dup = MixedVariableDuplicateElimination()
-    algorithm = NSGA2(pop_size=settings.population, sampling=MixedVariableSampling(),
+    sampling = MixedVariableSampling()
+    if seed_with_rules:
+        rules = _rule_designs(problem)[: max(0, settings.population - 2)]
+        if rules:
+            rest = MixedVariableSampling().do(adapter, settings.population - len(rules),
+                                              random_state=np.random.default_rng(settings.seed))
+            sampling = Population.merge(Population.new("X", np.array(rules, dtype=object)), rest)
+    algorithm = NSGA2(pop_size=settings.population, sampling=sampling,
                       mating=MixedVariableMating(
                           selection=TournamentSelection(func_comp=binary_tournament),
                           eliminate_duplicates=dup),

@@ -1,0 +1,206 @@
+"""Overnight design sweeps: every case a full placement problem, run in parallel, resumable.
+
+Each finished case is one JSON record written atomically to ``cases/<id>.json`` in the run
+folder (appending a case is a rename), so a sweep killed at any moment (SIGKILL included) loses
+at most the cases that were running, and running the same command again recomputes nothing
+that finished. A case that fails is recorded with its error and the sweep goes on;
+``retry_failed`` reruns those. When every case has a record, the case table, the fronts and the
+baselines are consolidated into Parquet files and the manifest is marked complete.
+
+Executors: joblib processes on this machine (default), or the futures of an existing Dask
+distributed cluster (``scheduler`` address). The same sweep file and seeds give the same results
+on either.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import time
+import traceback
+from pathlib import Path
+
+import pandas as pd
+
+from sbopt import __version__
+from sbopt.io.sweep_file import SweepSpec
+from sbopt.store.atomic import write_text_atomic
+from sbopt.store.results import MANIFEST, RunExistsError, RunFolder
+
+__all__ = ["run_case", "run_sweep", "load_records", "case_table", "consolidate"]
+
+
+def run_case(case: dict, base_dir: str) -> dict:
+    """Solve one case; never raises: a failure is returned as a record with its error."""
+    from sbopt.io.problem_file import parse_problem
+    from sbopt.run.optimise import optimise, summary
+
+    t0 = time.time()
+    record = {"id": case["id"], "index": case["index"], "overrides": case["overrides"],
+              "problem": case["problem"], "worker_pid": os.getpid()}
+    try:
+        pf = parse_problem(case["problem"], case["id"], base_dir)
+        result, front, base = optimise(pf)
+        s = summary(pf, front, base)
+        objs = list(pf.problem.objectives)
+        first = objs[0]
+        chosen = min(s["front"], key=lambda d: d["objectives"][first])
+        rules = s["baselines"]
+        feasible = [n for n in rules if rules[n]["feasible"]]
+        # compare with the best rule that meets the same constraints as the optimised layouts
+        best_rule = min(feasible or list(rules), key=lambda n: rules[n]["objectives"][first])
+        limits = dict(pf.problem.constraints)
+        failing = [n for n, b in rules.items() if not b["feasible"]]
+        gain = 100.0 * (1.0 - chosen["objectives"][first] /
+                        rules[best_rule]["objectives"][first])
+        record.update(
+            status="done", objectives=objs, constraints=limits,
+            best={k: min(d["objectives"][k] for d in s["front"]) for k in objs},
+            chosen=chosen, front=s["front"], baselines=rules,
+            best_rule={"name": best_rule, **rules[best_rule]},
+            best_rule_is_feasible=bool(feasible),
+            gain_over_best_rule_pct=gain, rules_failing=failing,
+            n_evaluations=result.n_evaluations, seed=result.seed)
+    except Exception as exc:  # recorded, the sweep goes on
+        record.update(status="failed", error=f"{type(exc).__name__}: {exc}",
+                      traceback=traceback.format_exc(limit=8))
+    record["elapsed_s"] = round(time.time() - t0, 3)
+    return record
+
+
+def _log(folder: Path, text: str):
+    line = f"{_dt.datetime.now().isoformat(timespec='seconds')} {text}\n".encode()
+    fd = os.open(folder / "sweep.log", os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    try:
+        os.write(fd, line)  # one write of a whole line
+    finally:
+        os.close(fd)
+
+
+def load_records(folder) -> dict[str, dict]:
+    """Every finished case record of a sweep folder, by id."""
+    out = {}
+    cases = Path(folder) / "cases"
+    if cases.is_dir():
+        for p in sorted(cases.glob("case-*.json")):
+            out[p.stem] = json.loads(p.read_text(encoding="utf-8"))
+    return out
+
+
+def case_table(records: dict[str, dict]) -> pd.DataFrame:
+    """One row per case: parameters, status, best objectives, chosen layout, best rule."""
+    rows = []
+    for rec in sorted(records.values(), key=lambda r: r["index"]):
+        row = {"id": rec["id"], "index": rec["index"], "status": rec["status"],
+               "elapsed_s": rec.get("elapsed_s")}
+        for k, v in rec["overrides"].items():
+            row[k] = v
+        if rec["status"] == "done":
+            for k, v in rec["best"].items():
+                row[f"best_{k}"] = v
+            row["chosen_positions_m"] = rec["chosen"]["positions_m"]
+            row["chosen_orientations"] = rec["chosen"]["orientations"]
+            for k, v in rec["chosen"]["objectives"].items():
+                row[f"chosen_{k}"] = v
+            row["best_rule"] = rec["best_rule"]["name"]
+            for k, v in rec["best_rule"]["objectives"].items():
+                row[f"best_rule_{k}"] = v
+            row["gain_over_best_rule_pct"] = rec["gain_over_best_rule_pct"]
+            row["rules_failing"] = len(rec["rules_failing"])
+            row["front_size"] = len(rec["front"])
+        else:
+            row["error"] = rec.get("error")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def consolidate(folder: RunFolder, spec: SweepSpec, records: dict[str, dict], manifest: dict):
+    """Write cases / fronts / baselines tables and mark the manifest complete."""
+    folder.write_table("cases", case_table(records), csv=True)
+    fronts, bases = [], []
+    for rec in records.values():
+        if rec["status"] != "done":
+            continue
+        for i, d in enumerate(rec["front"]):
+            fronts.append({"id": rec["id"], "design": i, "positions_m": d["positions_m"],
+                           "orientations": d["orientations"], "feasible": d["feasible"],
+                           **d["objectives"]})
+        for name, b in rec["baselines"].items():
+            bases.append({"id": rec["id"], "name": name, "positions_m": b["positions_m"],
+                          "orientations": b["orientations"], "feasible": b["feasible"],
+                          **b["objectives"]})
+    folder.write_table("fronts", pd.DataFrame(fronts), csv=False)
+    folder.write_table("baselines", pd.DataFrame(bases), csv=False)
+    done = sum(r["status"] == "done" for r in records.values())
+    manifest.update(complete=True, finished=_dt.datetime.now(_dt.timezone.utc).isoformat(
+        timespec="seconds"), cases_done=done, cases_failed=len(records) - done)
+    folder.write_manifest(manifest)
+
+
+def run_sweep(spec: SweepSpec, out, base_dir, n_jobs: int = 1, scheduler: str | None = None,
+              retry_failed: bool = False, overwrite: bool = False, progress=None) -> dict:
+    """Run (or resume) a sweep into the folder ``out``; returns the manifest.
+
+    progress: callable(record, n_done, n_total) after each case.
+    """
+    folder = RunFolder(out)
+    path = Path(out)
+    manifest_path = path / MANIFEST
+    if manifest_path.is_file():
+        old = json.loads(manifest_path.read_text(encoding="utf-8"))
+        if old.get("kind") != "sweep" or old.get("sweep_sha256") != spec.digest:
+            if not overwrite:
+                raise RunExistsError(f"{path} holds a different run; choose another --out or "
+                                     "pass --overwrite")
+            for p in (path / "cases").glob("case-*.json"):
+                p.unlink()
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "cases").mkdir(exist_ok=True)
+    manifest = {"sbopt_run": True, "kind": "sweep", "name": spec.name, "complete": False,
+                "sweep_file": spec.source, "sweep_sha256": spec.digest, "inputs": spec.raw,
+                "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                "versions": {"sbopt": __version__},
+                "cases": [{"id": c["id"], "overrides": c["overrides"]} for c in spec.cases],
+                "executor": f"dask {scheduler}" if scheduler else f"joblib n_jobs={n_jobs}"}
+    folder.write_manifest(manifest)
+    records = load_records(path)
+    todo = [c for c in spec.cases if c["id"] not in records
+            or (retry_failed and records[c["id"]]["status"] == "failed")]
+    _log(path, f"start: {len(spec.cases)} cases, {len(spec.cases) - len(todo)} already done, "
+               f"{len(todo)} to run ({manifest['executor']})")
+    t0 = time.time()
+    base_dir = str(base_dir)
+    n_done = len(spec.cases) - len(todo)
+
+    def finished(rec):
+        nonlocal n_done
+        write_text_atomic(path / "cases" / f"{rec['id']}.json", json.dumps(rec, default=str))
+        records[rec["id"]] = rec
+        n_done += 1
+        _log(path, f"{rec['id']} {rec['status']} in {rec['elapsed_s']} s"
+                   + (f": {rec['error']}" if rec["status"] == "failed" else ""))
+        if progress is not None:
+            progress(rec, n_done, len(spec.cases))
+
+    if todo:
+        if scheduler:
+            from dask.distributed import Client, as_completed
+
+            with Client(scheduler) as client:
+                futures = client.map(run_case, todo, base_dir=base_dir, pure=False)
+                for fut in as_completed(futures):
+                    finished(fut.result())
+        elif n_jobs > 1:
+            from joblib import Parallel, delayed
+
+            for rec in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
+                    delayed(run_case)(c, base_dir) for c in todo):
+                finished(rec)
+        else:
+            for c in todo:
+                finished(run_case(c, base_dir))
+    manifest["run_seconds"] = round(time.time() - t0, 3)
+    consolidate(folder, spec, records, manifest)
+    _log(path, f"complete: {manifest['cases_done']} done, {manifest['cases_failed']} failed")
+    return manifest
