@@ -24,6 +24,29 @@ __all__ = ["optimise", "describe_layout", "front_table", "baselines_table", "wri
            "summary"]
 
 
+def layouts_from_items(problem: PlacementProblem, items):
+    """Layouts (one per item) from summary items (ends, distances_from_end_m, orientations)."""
+    from sbopt.problems.placement import Layouts
+
+    rows = []
+    for it in items:
+        a = [(d, o) for d, e, o in zip(it["distances_from_end_m"], it["ends"],
+                                       it["orientations"]) if e == "x0"]
+        b = [(d, o) for d, e, o in zip(it["distances_from_end_m"], it["ends"],
+                                       it["orientations"]) if e == "xL"]
+        rows.append((a, b))
+    ka, kb = len(rows[0][0]), len(rows[0][1])
+    if any(len(a) != ka or len(b) != kb for a, b in rows):
+        raise ValueError("items with different damper counts")
+    flip = {orientation_label(problem, 0): 0, orientation_label(problem, 1): 1}
+    return Layouts(np.array([[d for d, _ in a] for a, _ in rows]).reshape(len(rows), ka),
+                   np.array([[d for d, _ in b] for _, b in rows]).reshape(len(rows), kb),
+                   np.array([[flip[o] for _, o in a] for a, _ in rows], np.int64).reshape(
+                       len(rows), ka),
+                   np.array([[flip[o] for _, o in b] for _, b in rows], np.int64).reshape(
+                       len(rows), kb))
+
+
 def orientation_label(problem: PlacementProblem, flip: int) -> str:
     """Which counterweight points towards mid-span, in words."""
     d = problem.damper
@@ -137,6 +160,7 @@ def summary(pf: ProblemFile, front: pd.DataFrame, base: pd.DataFrame) -> dict:
     def item(row):
         return {"positions_m": list(row["positions_m"]),
                 "distances_from_end_m": list(row["distances_from_end_m"]),
+                "ends": list(row["ends"]),
                 "orientations": list(row["orientations"]),
                 "objectives": {k: float(row[k]) for k in objs},
                 "feasible": bool(row["feasible"])}

@@ -25,7 +25,7 @@ import pandas as pd
 
 from sbopt import __version__
 from sbopt.io.sweep_file import SweepSpec
-from sbopt.store.atomic import write_text_atomic
+from sbopt.store.atomic import remove_stale_temporaries, write_text_atomic
 from sbopt.store.results import MANIFEST, RunExistsError, RunFolder
 
 __all__ = ["run_case", "run_sweep", "load_records", "case_table", "consolidate"]
@@ -157,6 +157,8 @@ def run_sweep(spec: SweepSpec, out, base_dir, n_jobs: int = 1, scheduler: str | 
                 p.unlink()
     path.mkdir(parents=True, exist_ok=True)
     (path / "cases").mkdir(exist_ok=True)
+    for d in (path, path / "cases"):  # a killed run may have left half-written temporaries
+        remove_stale_temporaries(d)
     manifest = {"sbopt_run": True, "kind": "sweep", "name": spec.name, "complete": False,
                 "sweep_file": spec.source, "sweep_sha256": spec.digest, "inputs": spec.raw,
                 "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),

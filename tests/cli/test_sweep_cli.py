@@ -1,0 +1,23 @@
+"""`sbopt sweep` and `sbopt results` (issue 4)."""
+
+from sbopt.cli.main import main
+from tests.run.test_sweep import sweep_file
+
+
+def test_sweep_then_filter_results(tmp_path, capsys):
+    sw = sweep_file(tmp_path, {"span.length": [27.25, 33.0]})
+    out = tmp_path / "run"
+    assert main(["sweep", str(sw), "--out", str(out), "--jobs", "1"]) == 0
+    capsys.readouterr()
+    assert main(["results", str(out), "--format", "csv"]) == 0
+    rows = capsys.readouterr().out.strip().splitlines()
+    assert len(rows) == 3 and "gain_over_best_rule_pct" in rows[0]
+    assert main(["results", str(out), "--where", "`span.length` > 30", "--columns",
+                 "id,span.length,best_rule"]) == 0
+    text = capsys.readouterr().out
+    assert "33" in text and "27.25" not in text
+    assert main(["results", str(out), "--where", "nonsense >"]) == 2
+    assert main(["results", str(tmp_path)]) == 2
+    # the same sweep file into a folder holding another run needs --overwrite
+    other = sweep_file(tmp_path, {"span.length": [29.0]}, name="o.toml")
+    assert main(["sweep", str(other), "--out", str(out)]) == 2

@@ -1,0 +1,123 @@
+"""Sweeps: expansion, parallel = serial, failures, resume, SIGKILL and restart, Dask (issue 4)."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from sbopt.io.span_file import SpanFileError
+from sbopt.io.sweep_file import load_sweep, parse_sweep
+from sbopt.run.sweep import load_records, run_sweep
+from tests.conftest import PROBLEMS
+
+TINY = {"solver.population": 8, "solver.generations": 2}
+
+
+def sweep_file(tmp_path, grid, cases=(TINY,), name="s.toml"):
+    lines = [f'base = "{PROBLEMS / "thesis-test-span-placement.toml"}"', "[grid]"]
+    lines += [f'"{k}" = {json.dumps(v)}' for k, v in grid.items()]
+    for c in cases:
+        lines.append("[[cases]]")
+        lines += [f'"{k}" = {json.dumps(v)}' for k, v in c.items()]
+    p = tmp_path / name
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+def fronts(folder):
+    return {k: (r["status"], r.get("front")) for k, r in load_records(folder).items()}
+
+
+def test_the_example_sweep_expands_to_12_full_problems():
+    spec = load_sweep(PROBLEMS / "line-example-sweep.toml")
+    assert len(spec.cases) == 12 and len({c["id"] for c in spec.cases}) == 12
+    tensions = sorted({c["problem"]["span"]["tension"] for c in spec.cases})
+    assert tensions == pytest.approx([0.15 * 139200, 0.20 * 139200, 0.25 * 139200])
+    assert {c["problem"]["span"]["length"] for c in spec.cases} == {27.25, 40.0, 60.0, 80.0}
+    assert load_sweep(PROBLEMS / "line-example-sweep.toml").digest == spec.digest
+
+
+def test_bad_sweeps_fail_before_anything_runs(tmp_path):
+    with pytest.raises(SpanFileError, match="span.length"):
+        load_sweep(sweep_file(tmp_path, {"span.length": [-5.0]}))
+    with pytest.raises(SpanFileError, match="unknown key"):
+        load_sweep(sweep_file(tmp_path, {"span.colour": ["red"]}))
+    with pytest.raises(SpanFileError, match="base"):
+        parse_sweep({"grid": {}}, "x.toml")
+
+
+def test_parallel_equals_serial_and_resume_recomputes_nothing(tmp_path):
+    spec = load_sweep(sweep_file(tmp_path, {"span.length": [27.25, 35.0],
+                                            "span.tension_percent_rts": [18.0, 22.0]}))
+    a, b = tmp_path / "serial", tmp_path / "parallel"
+    run_sweep(spec, a, tmp_path, n_jobs=1)
+    run_sweep(spec, b, tmp_path, n_jobs=2)
+    assert fronts(a) == fronts(b) and len(fronts(a)) == 4
+    assert len({r["worker_pid"] for r in load_records(b).values()}) >= 1
+    mtimes = {p.name: p.stat().st_mtime_ns for p in (a / "cases").iterdir()}
+    m = run_sweep(spec, a, tmp_path, n_jobs=1)
+    assert m["complete"] and {p.name: p.stat().st_mtime_ns for p in (a / "cases").iterdir()} \
+        == mtimes
+    assert "0 to run" in (a / "sweep.log").read_text().splitlines()[-2]
+
+
+def test_failed_cases_are_recorded_and_retried(tmp_path):
+    spec = load_sweep(sweep_file(tmp_path, {"constraints.max_clamp_strain_microstrain":
+                                            [1.0, 400.0]}))
+    out = tmp_path / "run"
+    m = run_sweep(spec, out, tmp_path)
+    assert m["cases_failed"] == 1 and m["cases_done"] == 1
+    failed = [r for r in load_records(out).values() if r["status"] == "failed"]
+    assert "InfeasibleProblemError" in failed[0]["error"]
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "cases").iterdir()}
+    run_sweep(spec, out, tmp_path, retry_failed=True)
+    after = {p.name: p.stat().st_mtime_ns for p in (out / "cases").iterdir()}
+    changed = {k for k in before if before[k] != after[k]}
+    assert changed == {failed[0]["id"] + ".json"}
+
+
+def test_sigkill_and_restart_lose_nothing_finished(tmp_path):
+    sw = sweep_file(tmp_path, {"span.length": [27.25, 30.0, 33.0, 36.0, 39.0, 42.0]},
+                    cases=({"solver.population": 12, "solver.generations": 6},))
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "sbopt", "sweep", str(sw), "--out", str(out), "--jobs", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        done = list((out / "cases").glob("case-*.json")) if (out / "cases").is_dir() else []
+        if len(done) >= 2:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = {p.name: (p.read_text(), p.stat().st_mtime_ns)
+                for p in (out / "cases").glob("case-*.json")}
+    assert 2 <= len(finished) < 6
+    for text, _ in finished.values():
+        json.loads(text)  # every record on disk is complete
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    records = load_records(out)
+    assert len(records) == 6 and all(r["status"] == "done" for r in records.values())
+    for name, (text, mtime) in finished.items():
+        p = out / "cases" / name
+        assert p.read_text() == text and p.stat().st_mtime_ns == mtime  # not recomputed
+    assert not list(out.rglob(".*.tmp"))
+    assert json.loads((out / "sbopt-run.json").read_text())["complete"]
+
+
+def test_dask_local_cluster_gives_the_local_results(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = load_sweep(sweep_file(tmp_path, {"span.length": [27.25, 33.0]}))
+    local = tmp_path / "local"
+    run_sweep(spec, local, tmp_path, n_jobs=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        run_sweep(spec, tmp_path / "dask", tmp_path, scheduler=cluster.scheduler_address)
+    assert fronts(local) == fronts(tmp_path / "dask")
+    manifest = json.loads((tmp_path / "dask" / "sbopt-run.json").read_text())
+    assert manifest["executor"].startswith("dask tcp://")
