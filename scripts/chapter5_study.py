@@ -10,7 +10,7 @@ damper, zeta = 0.006 and an assumed messenger loss factor 0.1:
 Strain is the suspension-clamp bending strain (exact boundary layer), zero-to-peak.
 
 Usage: python scripts/chapter5_study.py [--out results/chapter5] [--quick]
-Needs matplotlib (pip install -e '.[plots]').
+Needs matplotlib (installed with sbopt).
 """
 
 from __future__ import annotations

@@ -236,7 +236,7 @@ def _cmd_damper_test(args) -> int:
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
         except ImportError:
-            raise UsageError("--plot needs matplotlib: pip install -e '.[plots]'") from None
+            raise UsageError("--plot needs matplotlib (a dependency of sbopt): reinstall sbopt") from None
         fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
         ax[0].loglog(table.frequency_hz, table.c_eq_n_s_m)
         for x in res:
