@@ -109,6 +109,7 @@ def case_table(records: dict[str, dict]) -> pd.DataFrame:
             row["gain_over_best_rule_pct"] = rec["gain_over_best_rule_pct"]
             row["rules_failing"] = len(rec["rules_failing"])
             row["front_size"] = len(rec["front"])
+            row["seed"] = rec.get("seed")
         else:
             row["error"] = rec.get("error")
         rows.append(row)
