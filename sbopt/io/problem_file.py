@@ -41,7 +41,7 @@ from sbopt.solvers.settings import SolverSettings
 __all__ = ["load_problem", "parse_problem", "ProblemFile"]
 
 _TOP = {"name", "span", "damper", "wind", "excitation", "design", "objectives", "constraints",
-        "solver", "fatigue"}
+        "solver", "fatigue", "uncertainty"}
 
 
 class ProblemFile:
@@ -193,6 +193,45 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         if span.conductor.outer_wire_diameter_m is None:
             r.fail("fatigue", "needs conductor.outer_wire_diameter (Poffenberger-Swart stress)")
 
+    uncertainty = None
+    if "uncertainty" in data:
+        from sbopt.problems.robust import PARAMETERS, UNITS, Uncertainty
+
+        ut = r.table(data, "uncertainty", "")
+        r.keys(ut, "uncertainty.", set(PARAMETERS) | {"position_tolerance", "combination",
+                                                      "percentile", "fragility_threshold"})
+        values = []
+        for key in PARAMETERS:
+            if key not in ut:
+                continue
+            vals = ut[key]
+            if (not isinstance(vals, list) or not vals or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+                    for v in vals)):
+                r.fail(f"uncertainty.{key}", f"must be a list of positive numbers "
+                       f"({UNITS[key] or 'dimensionless'})")
+            rts = span.conductor.rated_tensile_strength_n
+            if key == "tension_percent_rts" and (rts is None or max(vals) >= 100):
+                r.fail(f"uncertainty.{key}", "needs conductor.rated_tensile_strength and "
+                       "values below 100 %")
+            if key == "tension" and rts is not None and max(vals) >= rts:
+                r.fail(f"uncertainty.{key}", f"values must stay below the RTS {rts:g} N")
+            if key == "speed_min" and max(vals) >= wind.speed_max_m_s:
+                r.fail(f"uncertainty.{key}", "values must stay below wind.speed_max")
+            if key == "speed_max" and min(vals) <= wind.speed_min_m_s:
+                r.fail(f"uncertainty.{key}", "values must stay above wind.speed_min")
+            values.append((key, tuple(float(v) for v in vals)))
+        comb = r.string(ut, "combination", "uncertainty.",
+                        choices=("one-at-a-time", "joint")) or "one-at-a-time"
+        pct = r.number(ut, "percentile", "uncertainty.", "%", required=False)
+        if pct is not None and not 50 <= pct <= 100:
+            r.fail("uncertainty.percentile", "must lie in [50, 100]")
+        uncertainty = Uncertainty(
+            tuple(values), r.number(ut, "position_tolerance", "uncertainty.", "m",
+                                    required=False, default=0.0, strict=False),
+            comb, pct, r.number(ut, "fragility_threshold", "uncertainty.", "(fraction)",
+                                required=False, default=0.1))
+
     o = r.table(data, "objectives", "", required=False)
     r.keys(o, "objectives.", {"minimise", "strain_method", "grid_factor", "peaks_refined"})
     names = o.get("minimise", ["max_clamp_strain_microstrain"])
@@ -210,7 +249,8 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         grid_factor=r.number(o, "grid_factor", "objectives.", "(dimensionless)",
                              required=False, default=0.5),
         peaks_refined=_int(r, o, "peaks_refined", "objectives.", 3),
-        name=str(data.get("name", Path(source).stem)), fatigue=fatigue)
+        name=str(data.get("name", Path(source).stem)), fatigue=fatigue,
+        uncertainty=uncertainty)
     known = set(problem.metric_names())
     for i, n in enumerate(names):
         if n not in known:
@@ -248,6 +288,9 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     objective = r.string(s, "objective", "solver.")
     if objective is not None and objective not in known:
         r.fail("solver.objective", f"unknown metric {objective!r}")
+    if algorithm == "slsqp" and any(n.startswith(("robust_", "spread_"))
+                                    for n in list(names) + [k for k, _ in constraints]):
+        r.fail("solver.algorithm", "robust objectives are optimised with nsga2")
     if algorithm == "slsqp" and objective is None and len(names) > 1:
         r.fail("solver.objective", "SLSQP optimises one objective: name it (solver.objective)")
     solver = SolverSettings(

@@ -140,6 +140,7 @@ class PlacementProblem:
     peaks_refined: int = 3
     name: str = "problem"
     fatigue: Fatigue | None = None
+    uncertainty: object | None = None  # sbopt.problems.robust.Uncertainty
 
     # ---- frequency bands ------------------------------------------------------------------
     def band_hz(self, v_min=None, v_max=None) -> tuple[float, float]:
@@ -187,6 +188,9 @@ class PlacementProblem:
                       f"max_damper_clamp_strain_{sub}_microstrain",
                       f"max_amplitude_over_diameter_{sub}",
                       f"max_damper_clamp_displacement_{sub}_mm"]
+        if self.uncertainty is not None:
+            base = [n for n in names if n != "damper_count"]
+            names += [f"robust_{n}" for n in base] + [f"spread_{n}" for n in base]
         return tuple(names)
 
 
@@ -472,6 +476,21 @@ def evaluate_layouts(problem: PlacementProblem, layouts: Layouts, metrics=None,
     if metrics is None:
         metrics = tuple(dict.fromkeys(problem.objectives + tuple(n for n, _ in
                                                                  problem.constraints)))
+    if any(m.startswith(("robust_", "spread_")) for m in metrics):
+        from sbopt.problems.robust import evaluate_robust
+
+        if problem.uncertainty is None:
+            raise ValueError("robust_/spread_ metrics need an [uncertainty] table")
+        if grid_hz is not None or not refine:
+            raise ValueError("robust metrics use each scenario's own refined grid")
+        out = evaluate_robust(problem, layouts, problem.uncertainty, metrics)
+        if "damper_count" in metrics:
+            out["damper_count"] = np.full(layouts.size, float(
+                layouts.end_a_m.shape[1] + layouts.end_b_m.shape[1]))
+        out["geometry_violation_m"] = np.maximum(
+            _geometry_violation(problem, layouts.end_a_m, layouts.flip_a),
+            _geometry_violation(problem, layouts.end_b_m, layouts.flip_b))
+        return out
     grid = problem.frequency_grid_hz() if grid_hz is None else np.asarray(grid_hz, float)
     ev = _Evaluator(problem, layouts)
     values = ev.solve(grid[None, :])

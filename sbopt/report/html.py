@@ -181,18 +181,28 @@ def _case_section(rec, base_dir, title) -> str:
         items.append(("epri-80pct-string", epri))
     parts.append(_fig_strain(problem, rec, items))
     parts.append(_fig_layout(problem, chosen))
+    robust = [k for k in (chosen.get("robust") or {}) if k.startswith("robust_")
+              and k not in objs]
     header = ["layout", "distances from each end (m)", "ends", "orientation",
-              *[_label(o) for o in objs], "feasible"]
-    rows = []
-    for i, d in enumerate(rec["front"][:8]):
-        rows.append([f"optimised {i}", str(d["distances_from_end_m"]), str(d["ends"]),
-                     ", ".join(d["orientations"]), *[d["objectives"][o] for o in objs],
-                     ("yes", "good") if d["feasible"] else ("no", "bad")])
-    for name, b in sorted(rec["baselines"].items(), key=lambda kv: kv[1]["objectives"][objs[0]]):
-        rows.append([name, str(b["distances_from_end_m"]), str(b["ends"]),
-                     ", ".join(b["orientations"]), *[b["objectives"][o] for o in objs],
-                     ("yes", "good") if b["feasible"] else ("no", "bad")])
+              *[_label(o) for o in objs], *[_label(k) for k in robust],
+              *(["fragile"] if "fragile" in chosen else []), "feasible"]
+
+    def row_of(label, d):
+        extra = [d["robust"][k] for k in robust]
+        if "fragile" in chosen:
+            extra.append(("FRAGILE", "bad") if d.get("fragile") else ("robust", "good"))
+        return [label, str(d["distances_from_end_m"]), str(d["ends"]),
+                ", ".join(d["orientations"]), *[d["objectives"][o] for o in objs], *extra,
+                ("yes", "good") if d["feasible"] else ("no", "bad")]
+
+    rows = [row_of(f"optimised {i}", d) for i, d in enumerate(rec["front"][:8])]
+    rows += [row_of(name, b) for name, b in sorted(rec["baselines"].items(),
+                                                   key=lambda kv: kv[1]["objectives"][objs[0]])]
     parts.append(_table(header, rows, left=(0, 1, 2, 3)))
+    if "fragile" in chosen:
+        parts.append('<p class="note">robust: worst case over the uncertainty set (scenarios and '
+                     'installation tolerance); FRAGILE: a value moves by more than the fragility '
+                     'threshold within it.</p>')
     return "\n".join(parts)
 
 
@@ -252,7 +262,10 @@ def _optimise_as_record(folder: Path, manifest: dict) -> dict:
         return {"positions_m": list(row["positions_m"]),
                 "distances_from_end_m": list(row["distances_from_end_m"]),
                 "ends": list(row["ends"]), "orientations": list(row["orientations"]),
-                "objectives": {k: float(row[k]) for k in objs}, "feasible": bool(row["feasible"])}
+                "objectives": {k: float(row[k]) for k in objs}, "feasible": bool(row["feasible"]),
+                **({"robust": {k: float(row[k]) for k in row.index
+                               if k.startswith(("robust_", "spread_"))},
+                    "fragile": bool(row["fragile"])} if "fragile" in row.index else {})}
 
     fr = [item(r) for _, r in front.iterrows()]
     rules = {r["name"]: item(r) for _, r in base.iterrows()}

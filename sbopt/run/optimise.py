@@ -77,6 +77,30 @@ def _designs_layouts(problem, designs):
     return out
 
 
+def _nominal_objectives(problem):
+    return [o for o in problem.objectives if not o.startswith(("robust_", "spread_"))] or [
+        o.split("_", 1)[1] for o in problem.objectives]
+
+
+def _robust_columns(problem, layouts_list):
+    """robust_/spread_ values and the fragile flag for each layout (needs an uncertainty)."""
+    from sbopt.problems.robust import evaluate_robust
+
+    if problem.uncertainty is None or not layouts_list:
+        return None
+    names = tuple(f"robust_{n}" for n in _nominal_objectives(problem))
+    rows = []
+    for lay in layouts_list:
+        res = evaluate_robust(problem, lay, problem.uncertainty, names)
+        row = {}
+        for n in _nominal_objectives(problem):
+            row[f"robust_{n}"] = float(res[f"robust_{n}"][0])
+            row[f"spread_{n}"] = float(res[f"spread_{n}"][0])
+        row["fragile"] = bool(res["fragile"][0])
+        rows.append(row)
+    return rows
+
+
 def front_table(problem: PlacementProblem, result: OptimisationResult) -> pd.DataFrame:
     rows = []
     lays = _designs_layouts(problem, result.designs)
@@ -91,6 +115,10 @@ def front_table(problem: PlacementProblem, result: OptimisationResult) -> pd.Dat
             row[f"constraint_{name}_le_{limit:g}"] = float(result.constraints[i, j])
         row["feasible"] = bool(np.all(result.constraints[i] <= 1e-9))
         rows.append(row)
+    if problem.uncertainty is not None:
+        lays = [layouts_from_items(problem, [lay]) for lay in lays]
+        for row, extra in zip(rows, _robust_columns(problem, lays)):
+            row.update({k: v for k, v in extra.items() if k not in row})
     return pd.DataFrame(rows)
 
 
@@ -106,6 +134,10 @@ def baselines_table(problem: PlacementProblem) -> pd.DataFrame:
         cons_ok = all(metrics[n] <= lim for n, lim in problem.constraints)
         row["feasible"] = bool(cons_ok and metrics["geometry_violation_m"] <= 0)
         rows.append(row)
+    if problem.uncertainty is not None:
+        lays = [layouts_from_items(problem, [r]) for r in rows]
+        for row, extra in zip(rows, _robust_columns(problem, lays)):
+            row.update({k: v for k, v in extra.items() if k not in row})
     return pd.DataFrame(rows)
 
 
@@ -158,12 +190,17 @@ def summary(pf: ProblemFile, front: pd.DataFrame, base: pd.DataFrame) -> dict:
     objs = list(pf.problem.objectives)
 
     def item(row):
-        return {"positions_m": list(row["positions_m"]),
+        out = {"positions_m": list(row["positions_m"]),
                 "distances_from_end_m": list(row["distances_from_end_m"]),
                 "ends": list(row["ends"]),
                 "orientations": list(row["orientations"]),
                 "objectives": {k: float(row[k]) for k in objs},
                 "feasible": bool(row["feasible"])}
+        if "fragile" in row:
+            out["robust"] = {k: float(row[k]) for k in row.index
+                             if k.startswith(("robust_", "spread_"))}
+            out["fragile"] = bool(row["fragile"])
+        return out
 
     return {"front": [item(r) for _, r in front.iterrows()],
             "baselines": {r["name"]: item(r) for _, r in base.iterrows()}}

@@ -67,3 +67,25 @@ def test_slsqp_from_the_cli(tmp_path, capsys):
     assert main(["optimise", str(prob), "--out", str(tmp_path / "s"), "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)
     assert len(obj["front"]) == 1
+
+
+def test_robust_optimise_and_sensitivity(tmp_path, capsys):
+    prob = small_problem(tmp_path, "thesis-test-span-robust.toml", population=8, generations=2)
+    text = prob.read_text().replace("population = 24", "population = 8").replace(
+        "generations = 12", "generations = 2")
+    prob.write_text(text)
+    out = tmp_path / "rob"
+    assert main(["optimise", str(prob), "--out", str(out), "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    d = obj["front"][0]
+    assert "robust_max_clamp_strain_microstrain" in d["objectives"] and "fragile" in d
+    assert "spread_max_clamp_strain_microstrain" in d["robust"]
+    png = tmp_path / "s.png"
+    assert main(["sensitivity", str(prob), "--layout", "a0=2.38,b0=2.38,fa0=1,fb0=1",
+                 "--run", str(out), "--plot", str(png), "--format", "csv"]) == 0
+    csv = capsys.readouterr().out
+    assert "joint worst" in csv and "speed_min" in csv and png.stat().st_size > 5000
+    assert main(["sensitivity", str(prob), "--layout", "a0=2.38"]) == 2
+    assert main(["report", str(out)]) == 0
+    html = (out / "report.html").read_text()
+    assert ">fragile</th>" in html and "robust max clamp strain" in html

@@ -1,0 +1,185 @@
+"""Robust placement: metrics over an uncertainty set of scenarios around the nominal problem.
+
+An :class:`Uncertainty` names the values each uncertain input may take (tension or % RTS,
+Strouhal number, wind band edges, conductor EI, conductor damping ratio, messenger loss
+factor) and a position tolerance (installation, +-m). Its scenarios are the nominal problem
+with one input changed at a time ("one-at-a-time", the default) or every combination ("joint");
+each scenario is evaluated at the layout positions shifted by the tolerance (both dampers of
+an end together, and the ends in all sign combinations). The robust value of a metric is its
+worst case over all of them, or a high percentile.
+
+Metric names: ``robust_<metric>`` (the worst case or percentile) and ``spread_<metric>``
+(robust / nominal - 1). A set with only the nominal scenario and no tolerance gives exactly
+the nominal metrics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbopt.physics.damping import ConstantDamping
+from sbopt.physics.dampers import DoubleBeamDamper
+from sbopt.problems.placement import Layouts, PlacementProblem, evaluate_layouts
+
+__all__ = ["Uncertainty", "scenarios", "scenario_problem", "evaluate_robust",
+           "split_robust_metrics", "sensitivity"]
+
+PARAMETERS = ("tension_percent_rts", "tension", "strouhal_number", "speed_min", "speed_max",
+              "bending_stiffness", "damping_ratio", "messenger_loss_factor")
+UNITS = {"tension_percent_rts": "% RTS", "tension": "N", "strouhal_number": "", "speed_min":
+         "m/s", "speed_max": "m/s", "bending_stiffness": "N m^2", "damping_ratio": "",
+         "messenger_loss_factor": ""}
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """values: ``((parameter, (v1, v2, ...)), ...)`` with parameters from PARAMETERS.
+    position_tolerance_m: installation tolerance, m. combination: "one-at-a-time" | "joint".
+    percentile: None for the worst case, else e.g. 90. fragility_threshold: a layout whose
+    robust value exceeds its nominal one by more than this fraction is flagged fragile."""
+
+    values: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    position_tolerance_m: float = 0.0
+    combination: str = "one-at-a-time"
+    percentile: float | None = None
+    fragility_threshold: float = 0.1
+
+
+def scenario_problem(problem: PlacementProblem, changes: dict) -> PlacementProblem:
+    """The nominal problem with some uncertain inputs changed."""
+    span, wind, ex, damper = problem.span, problem.wind, problem.excitation, problem.damper
+    c = span.conductor
+    for key, v in changes.items():
+        if key == "tension_percent_rts":
+            span = dataclasses.replace(span, tension_n=v / 100.0 * c.rated_tensile_strength_n)
+        elif key == "tension":
+            span = dataclasses.replace(span, tension_n=v)
+        elif key == "strouhal_number":
+            wind = dataclasses.replace(wind, strouhal_number=v)
+        elif key == "speed_min":
+            wind = dataclasses.replace(wind, speed_min_m_s=v, sub_bands=tuple(
+                (n, v if a == problem.wind.speed_min_m_s else a, b)
+                for n, a, b in wind.sub_bands))
+        elif key == "speed_max":
+            wind = dataclasses.replace(wind, speed_max_m_s=v, sub_bands=tuple(
+                (n, a, v if b == problem.wind.speed_max_m_s else b)
+                for n, a, b in wind.sub_bands))
+        elif key == "bending_stiffness":
+            span = dataclasses.replace(span, conductor=dataclasses.replace(
+                span.conductor, bending_stiffness_n_m2=v))
+        elif key == "damping_ratio":
+            ex = dataclasses.replace(ex, damping=ConstantDamping(v))
+        elif key == "messenger_loss_factor":
+            if isinstance(damper, DoubleBeamDamper):
+                damper = dataclasses.replace(damper, messenger_loss_factor=v)
+        else:
+            raise ValueError(f"unknown uncertain input {key!r}; known: {', '.join(PARAMETERS)}")
+    return dataclasses.replace(problem, span=span, wind=wind, excitation=ex, damper=damper)
+
+
+def scenarios(unc: Uncertainty) -> list[dict]:
+    """The scenarios of an uncertainty set, the nominal ({}) first."""
+    out = [{}]
+    if unc.combination == "joint":  # every combination, each input also at its nominal value
+        keys = [k for k, _ in unc.values]
+        for combo in itertools.product(*((None,) + tuple(vals) for _, vals in unc.values)):
+            change = {k: v for k, v in zip(keys, combo) if v is not None}
+            if change:
+                out.append(change)
+    else:
+        for key, vals in unc.values:
+            out.extend({key: v} for v in vals)
+    return out
+
+
+def _shifts(layouts: Layouts, tol: float):
+    if tol <= 0:
+        return [layouts]
+    out = [layouts]
+    for sa, sb in itertools.product((-1, 1), repeat=2):
+        out.append(Layouts(layouts.end_a_m + sa * tol, layouts.end_b_m + sb * tol,
+                           layouts.flip_a, layouts.flip_b))
+    return out
+
+
+def split_robust_metrics(names):
+    """(nominal metric names needed, robust ones asked) from a list of names."""
+    robust = [n for n in names if n.startswith(("robust_", "spread_"))]
+    base = [n.split("_", 1)[1] for n in robust]
+    nominal = [n for n in names if n not in robust]
+    return tuple(dict.fromkeys(nominal + base)), robust
+
+
+def evaluate_robust(problem: PlacementProblem, layouts: Layouts, unc: Uncertainty, metrics):
+    """Nominal metrics plus ``robust_*`` and ``spread_*`` ones, arrays ``(B,)``.
+
+    Also ``fragile`` (1.0 where any spread exceeds the fragility threshold) and
+    ``worst_scenario_<metric>`` (index into :func:`scenarios`).
+    """
+    base_names, _ = split_robust_metrics(metrics)
+    base_names = tuple(n for n in base_names if n != "damper_count")
+    nominal = evaluate_layouts(problem, layouts, base_names)
+    stacks = {n: [] for n in base_names}
+    which = []
+    for i, change in enumerate(scenarios(unc)):
+        p = scenario_problem(problem, change) if change else problem
+        for shifted in _shifts(layouts, unc.position_tolerance_m):
+            res = nominal if (not change and shifted is layouts) else \
+                evaluate_layouts(p, shifted, base_names)
+            for n in base_names:
+                stacks[n].append(res[n])
+            which.append(i)
+    out = dict(nominal)
+    which = np.asarray(which)
+    fragile = np.zeros(layouts.size, dtype=bool)
+    for n in base_names:
+        v = np.stack(stacks[n])  # (S, B)
+        if unc.percentile is None:
+            robust = v.max(axis=0)
+        else:
+            robust = np.percentile(v, unc.percentile, axis=0)
+        out[f"robust_{n}"] = robust
+        spread = robust / np.maximum(nominal[n], 1e-300) - 1.0
+        out[f"spread_{n}"] = spread
+        out[f"worst_scenario_{n}"] = which[np.argmax(v, axis=0)].astype(float)
+        fragile |= spread > unc.fragility_threshold
+    out["fragile"] = fragile.astype(float)
+    return out
+
+
+def sensitivity(problem: PlacementProblem, layouts: Layouts, unc: Uncertainty, metrics):
+    """One-at-a-time and joint sensitivity of metrics for the given layouts.
+
+    Returns rows: dicts with "input", "value", "layout" (index) and each metric, first the
+    nominal, then each input value alone, the position tolerance alone, and finally the joint
+    worst case ("joint worst") over the whole set with the tolerance.
+    """
+    names = tuple(n for n in metrics)
+    rows = []
+    nominal = evaluate_layouts(problem, layouts, names)
+    for b in range(layouts.size):
+        rows.append({"input": "nominal", "value": "", "layout": b,
+                     **{n: float(nominal[n][b]) for n in names}})
+    for key, vals in unc.values:
+        for v in vals:
+            res = evaluate_layouts(scenario_problem(problem, {key: v}), layouts, names)
+            for b in range(layouts.size):
+                rows.append({"input": key, "value": v, "layout": b,
+                             **{n: float(res[n][b]) for n in names}})
+    if unc.position_tolerance_m > 0:
+        shifted = _shifts(layouts, unc.position_tolerance_m)[1:]
+        worst = {n: np.max([evaluate_layouts(problem, s, names)[n] for s in shifted], axis=0)
+                 for n in names}
+        for b in range(layouts.size):
+            rows.append({"input": "position_tolerance", "value": unc.position_tolerance_m,
+                         "layout": b, **{n: float(worst[n][b]) for n in names}})
+    joint = dataclasses.replace(unc, combination="joint", percentile=None)
+    rob = evaluate_robust(problem, layouts, joint, tuple(f"robust_{n}" for n in names))
+    for b in range(layouts.size):
+        rows.append({"input": "joint worst", "value": "all", "layout": b,
+                     **{n: float(rob[f"robust_{n}"][b]) for n in names}})
+    return rows

@@ -1,0 +1,92 @@
+"""Robust placement (issue 7)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from sbopt.io.problem_file import load_problem
+from sbopt.problems.placement import Layouts, evaluate_layouts
+from sbopt.problems.robust import Uncertainty, evaluate_robust, scenarios, sensitivity
+from sbopt.solvers.nsga2 import run_nsga2
+from sbopt.solvers.settings import SolverSettings
+from sbopt.solvers.slsqp import run_slsqp
+from tests.conftest import PROBLEMS
+from tests.problems.test_placement import problem, random_layouts
+
+WORST = "max_clamp_strain_microstrain"
+
+
+def test_a_set_with_one_member_equals_the_nominal_evaluation():
+    p = problem(objectives=(WORST,))
+    lay = random_layouts(p, 5)
+    res = evaluate_robust(p, lay, Uncertainty(), (f"robust_{WORST}",))
+    assert np.array_equal(res[f"robust_{WORST}"], evaluate_layouts(p, lay, (WORST,))[WORST])
+    assert np.all(res[f"spread_{WORST}"] == 0) and not res["fragile"].any()
+
+
+def test_band_edge_sensitivity_of_the_issue_case():
+    """Issue 7: the optimum (~154 microstrain) sits on a resonance pulled to 6.99 Hz just below
+    the band's 7.11 Hz edge; starting the band at 0.99 m/s gives ~203 microstrain."""
+    p = problem(objectives=(WORST,))
+    lay = Layouts(np.array([[2.377]]), np.array([[2.377]]), np.array([[1]]), np.array([[1]]))
+    unc = Uncertainty((("speed_min", (0.99,)),))
+    res = evaluate_robust(p, lay, unc, (f"robust_{WORST}",))
+    assert res[WORST][0] == pytest.approx(154, abs=2)
+    assert res[f"robust_{WORST}"][0] == pytest.approx(203, abs=3)
+
+
+def test_robust_optimum_beats_the_fragile_nominal_optimum():
+    """Issue 7: over the band-edge range, the robust optimum's worst case is no worse than the
+    nominal optimum's, and the nominal optimum is flagged as fragile."""
+    unc = Uncertainty((("speed_min", (0.95, 0.99)),), position_tolerance_m=0.01)
+    nominal = problem(objectives=(WORST,))
+    opt = run_slsqp(nominal, SolverSettings(algorithm="slsqp", starts=2, seed=2))
+    robust = dataclasses.replace(problem(objectives=(f"robust_{WORST}",)), uncertainty=unc)
+    rob = run_nsga2(robust, SolverSettings(population=16, generations=8, seed=3))
+    from sbopt.problems.design_space import layouts_of
+
+    (_, lay_nom), = layouts_of(robust, opt.designs)
+    (_, lay_rob), = layouts_of(robust, rob.designs[:1])
+    both = Layouts(*(np.vstack([getattr(lay_nom, k), getattr(lay_rob, k)])
+                     for k in ("end_a_m", "end_b_m", "flip_a", "flip_b")))
+    res = evaluate_robust(robust, both, unc, (f"robust_{WORST}",))
+    assert res[f"robust_{WORST}"][1] <= res[f"robust_{WORST}"][0]
+    assert res["fragile"][0] == 1.0
+
+
+def test_scenarios_one_at_a_time_and_joint():
+    unc = Uncertainty((("tension_percent_rts", (18.0, 22.0)), ("strouhal_number", (0.185,))))
+    assert scenarios(unc) == [{}, {"tension_percent_rts": 18.0},
+                              {"tension_percent_rts": 22.0}, {"strouhal_number": 0.185}]
+    joint = scenarios(dataclasses.replace(unc, combination="joint"))
+    assert len(joint) == 3 * 2  # each input at its nominal value too
+    assert all(s in joint for s in scenarios(unc))
+
+
+def test_percentile_is_no_larger_than_the_worst_case():
+    p = problem(objectives=(WORST,))
+    lay = random_layouts(p, 3)
+    vals = (("tension_percent_rts", (17.0, 19.0, 21.0, 23.0)),)
+    worst = evaluate_robust(p, lay, Uncertainty(vals), (f"robust_{WORST}",))
+    pct = evaluate_robust(p, lay, Uncertainty(vals, percentile=60), (f"robust_{WORST}",))
+    assert np.all(pct[f"robust_{WORST}"] <= worst[f"robust_{WORST}"] + 1e-12)
+
+
+def test_sensitivity_rows():
+    p = problem(objectives=(WORST,))
+    lay = Layouts(np.array([[2.377]]), np.array([[2.377]]), np.array([[1]]), np.array([[1]]))
+    unc = Uncertainty((("speed_min", (0.99,)), ("bending_stiffness", (1300.0,))),
+                      position_tolerance_m=0.01)
+    rows = sensitivity(p, lay, unc, (WORST,))
+    inputs = [r["input"] for r in rows]
+    assert inputs == ["nominal", "speed_min", "bending_stiffness", "position_tolerance",
+                      "joint worst"]
+    assert rows[-1][WORST] >= max(r[WORST] for r in rows[:-1]) - 1e-9
+
+
+def test_the_shipped_robust_problem_parses():
+    pf = load_problem(PROBLEMS / "thesis-test-span-robust.toml")
+    u = pf.problem.uncertainty
+    assert dict(u.values)["speed_min"] == (0.95, 0.99) and u.position_tolerance_m == 0.01
+    assert "robust_max_clamp_strain_microstrain" in pf.problem.objectives
