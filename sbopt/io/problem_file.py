@@ -222,7 +222,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
                 r.fail(f"uncertainty.{key}", "values must stay above wind.speed_min")
             values.append((key, tuple(float(v) for v in vals)))
         comb = r.string(ut, "combination", "uncertainty.",
-                        choices=("one-at-a-time", "joint")) or "one-at-a-time"
+                        choices=("one-at-a-time", "joint", "corners")) or "one-at-a-time"
         pct = r.number(ut, "percentile", "uncertainty.", "%", required=False)
         if pct is not None and not 50 <= pct <= 100:
             r.fail("uncertainty.percentile", "must lie in [50, 100]")

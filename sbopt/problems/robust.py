@@ -38,7 +38,8 @@ UNITS = {"tension_percent_rts": "% RTS", "tension": "N", "strouhal_number": "", 
 @dataclass(frozen=True)
 class Uncertainty:
     """values: ``((parameter, (v1, v2, ...)), ...)`` with parameters from PARAMETERS.
-    position_tolerance_m: installation tolerance, m. combination: "one-at-a-time" | "joint".
+    position_tolerance_m: installation tolerance, m. combination: "one-at-a-time", "joint"
+    (every combination, nominal values included) or "corners" (each input at an extreme).
     percentile: None for the worst case, else e.g. 90. fragility_threshold: a layout whose
     robust value exceeds its nominal one by more than this fraction is flagged fragile."""
 
@@ -84,7 +85,14 @@ def scenario_problem(problem: PlacementProblem, changes: dict) -> PlacementProbl
 def scenarios(unc: Uncertainty) -> list[dict]:
     """The scenarios of an uncertainty set, the nominal ({}) first."""
     out = [{}]
-    if unc.combination == "joint":  # every combination, each input also at its nominal value
+    if unc.combination == "corners":  # the corners of the box: each input at an extreme
+        keys = [k for k, _ in unc.values]
+        ends = [(min(v), max(v)) if len(v) > 1 else (None, v[0]) for _, v in unc.values]
+        for combo in itertools.product(*ends):
+            change = {k: v for k, v in zip(keys, combo) if v is not None}
+            if change:
+                out.append(change)
+    elif unc.combination == "joint":  # every combination, each input also at its nominal value
         keys = [k for k, _ in unc.values]
         for combo in itertools.product(*((None,) + tuple(vals) for _, vals in unc.values)):
             change = {k: v for k, v in zip(keys, combo) if v is not None}
@@ -156,7 +164,8 @@ def sensitivity(problem: PlacementProblem, layouts: Layouts, unc: Uncertainty, m
 
     Returns rows: dicts with "input", "value", "layout" (index) and each metric, first the
     nominal, then each input value alone, the position tolerance alone, and finally the joint
-    worst case ("joint worst") over the whole set with the tolerance.
+    worst case ("joint worst") over the corners of the set (every input at an extreme of its
+    values; a single value against the nominal) with the tolerance.
     """
     names = tuple(n for n in metrics)
     rows = []
@@ -177,7 +186,7 @@ def sensitivity(problem: PlacementProblem, layouts: Layouts, unc: Uncertainty, m
         for b in range(layouts.size):
             rows.append({"input": "position_tolerance", "value": unc.position_tolerance_m,
                          "layout": b, **{n: float(worst[n][b]) for n in names}})
-    joint = dataclasses.replace(unc, combination="joint", percentile=None)
+    joint = dataclasses.replace(unc, combination="corners", percentile=None)
     rob = evaluate_robust(problem, layouts, joint, tuple(f"robust_{n}" for n in names))
     for b in range(layouts.size):
         rows.append({"input": "joint worst", "value": "all", "layout": b,

@@ -82,21 +82,22 @@ def _nominal_objectives(problem):
         o.split("_", 1)[1] for o in problem.objectives]
 
 
-def _robust_columns(problem, layouts_list):
-    """robust_/spread_ values and the fragile flag for each layout (needs an uncertainty)."""
+def _robust_columns(problem, items):
+    """robust_/spread_ values and the fragile flag per layout item, in one batched call."""
     from sbopt.problems.robust import evaluate_robust
 
-    if problem.uncertainty is None or not layouts_list:
+    if problem.uncertainty is None or not items:
         return None
     names = tuple(f"robust_{n}" for n in _nominal_objectives(problem))
+    res = evaluate_robust(problem, layouts_from_items(problem, items), problem.uncertainty,
+                          names)
     rows = []
-    for lay in layouts_list:
-        res = evaluate_robust(problem, lay, problem.uncertainty, names)
+    for i in range(len(items)):
         row = {}
         for n in _nominal_objectives(problem):
-            row[f"robust_{n}"] = float(res[f"robust_{n}"][0])
-            row[f"spread_{n}"] = float(res[f"spread_{n}"][0])
-        row["fragile"] = bool(res["fragile"][0])
+            row[f"robust_{n}"] = float(res[f"robust_{n}"][i])
+            row[f"spread_{n}"] = float(res[f"spread_{n}"][i])
+        row["fragile"] = bool(res["fragile"][i])
         rows.append(row)
     return rows
 
@@ -116,7 +117,6 @@ def front_table(problem: PlacementProblem, result: OptimisationResult) -> pd.Dat
         row["feasible"] = bool(np.all(result.constraints[i] <= 1e-9))
         rows.append(row)
     if problem.uncertainty is not None:
-        lays = [layouts_from_items(problem, [lay]) for lay in lays]
         for row, extra in zip(rows, _robust_columns(problem, lays)):
             row.update({k: v for k, v in extra.items() if k not in row})
     return pd.DataFrame(rows)
@@ -135,8 +135,7 @@ def baselines_table(problem: PlacementProblem) -> pd.DataFrame:
         row["feasible"] = bool(cons_ok and metrics["geometry_violation_m"] <= 0)
         rows.append(row)
     if problem.uncertainty is not None:
-        lays = [layouts_from_items(problem, [r]) for r in rows]
-        for row, extra in zip(rows, _robust_columns(problem, lays)):
+        for row, extra in zip(rows, _robust_columns(problem, rows)):
             row.update({k: v for k, v in extra.items() if k not in row})
     return pd.DataFrame(rows)
 

@@ -90,3 +90,11 @@ def test_the_shipped_robust_problem_parses():
     u = pf.problem.uncertainty
     assert dict(u.values)["speed_min"] == (0.95, 0.99) and u.position_tolerance_m == 0.01
     assert "robust_max_clamp_strain_microstrain" in pf.problem.objectives
+
+
+def test_corner_scenarios():
+    unc = Uncertainty((("tension_percent_rts", (18.0, 20.0, 22.0)), ("strouhal_number", (0.185,))),
+                      combination="corners")
+    sc = scenarios(unc)
+    assert len(sc) == 1 + 4 - 0 and {"tension_percent_rts": 18.0, "strouhal_number": 0.185} in sc
+    assert {"tension_percent_rts": 22.0} in sc and {"tension_percent_rts": 20.0} not in sc
