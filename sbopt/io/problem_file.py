@@ -48,9 +48,10 @@ class ProblemFile:
     """A parsed problem file: problem, solver settings, the raw tables and their hash."""
 
     def __init__(self, problem: PlacementProblem, solver: SolverSettings, raw: dict, digest: str,
-                 source: str):
+                 source: str, base_dir=None):
         self.problem, self.solver, self.raw, self.digest, self.source = (problem, solver, raw,
                                                                          digest, source)
+        self.base_dir = Path(base_dir or ".").resolve()
 
 
 def _bool(r: _Reader, data, key, path, default):
@@ -305,7 +306,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     if isinstance(data.get("span"), str):
         canon += (Path(base_dir or ".") / data["span"]).read_text(encoding="utf-8")
     digest = hashlib.sha256(canon.encode()).hexdigest()
-    return ProblemFile(problem, solver, data, digest, source)
+    return ProblemFile(problem, solver, data, digest, source, base_dir)
 
 
 def _reach(damper):

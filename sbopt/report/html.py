@@ -289,7 +289,7 @@ def write_report(folder, out=None) -> Path:
     out = Path(out) if out else folder / "report.html"
     if manifest.get("kind") == "sweep":
         records = sorted(load_records(folder).values(), key=lambda r: r["index"])
-        base_dir = Path(manifest["sweep_file"]).parent
+        base_dir = Path(manifest.get("base_dir") or Path(manifest["sweep_file"]).parent)
         sections = [_summary_section(records, manifest)]
         for r in records:
             desc = ", ".join(f"{k} = {v}" for k, v in r["overrides"].items()
@@ -298,7 +298,7 @@ def write_report(folder, out=None) -> Path:
         title = f"sbopt sweep {manifest['name']}"
     else:
         rec = _optimise_as_record(folder, manifest)
-        base_dir = Path(manifest["problem_file"]).parent
+        base_dir = Path(manifest.get("base_dir") or Path(manifest["problem_file"]).parent)
         sections = [_case_section(rec, base_dir, manifest["name"])]
         title = f"sbopt run {manifest['name']}"
     body = "\n".join(sections)

@@ -162,6 +162,7 @@ def run_sweep(spec: SweepSpec, out, base_dir, n_jobs: int = 1, scheduler: str | 
         remove_stale_temporaries(d)
     manifest = {"sbopt_run": True, "kind": "sweep", "name": spec.name, "complete": False,
                 "sweep_file": spec.source, "sweep_sha256": spec.digest, "inputs": spec.raw,
+                "base_dir": str(Path(base_dir).resolve()),
                 "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 "versions": {"sbopt": __version__},
                 "cases": [{"id": c["id"], "overrides": c["overrides"]} for c in spec.cases],

@@ -1,0 +1,93 @@
+"""Service worker processes: take jobs from the queue and run them with the library.
+
+A sweep job runs :func:`sbopt.run.sweep.run_sweep` into the job's run folder, so a job taken
+again after a restart resumes from the cases it had finished; a problem job runs
+:func:`sbopt.run.optimise.optimise` (deterministic from its seed) and writes the run folder.
+Both end with the HTML report. Cancellation is cooperative: checked after every case or
+generation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+import traceback
+
+from sbopt.service.jobs import JobStore
+
+__all__ = ["run_job", "worker_main", "JobCancelled"]
+
+
+class JobCancelled(Exception):
+    pass
+
+
+def run_job(store: JobStore, job: dict):
+    from sbopt.io.problem_file import ProblemFile, parse_problem
+    from sbopt.io.sweep_file import parse_sweep
+    from sbopt.report.html import write_report
+    from sbopt.run.optimise import optimise, write_run
+    from sbopt.run.sweep import run_sweep
+    from sbopt.store.results import RunFolder
+
+    jid = job["id"]
+    base = store.job_dir(jid)
+    inp, out = base / "input", base / "run"
+    doc = json.loads((inp / "document.json").read_text(encoding="utf-8"))
+    started = time.time()
+
+    def check():
+        if store.cancel_requested(jid):
+            raise JobCancelled()
+
+    try:
+        if job["kind"] == "sweep":
+            spec = parse_sweep(doc, f"job {jid}", inp)
+
+            def progress(rec, done, total):
+                store.progress(jid, done, total)
+                check()
+
+            run_sweep(spec, out, inp, n_jobs=1, progress=progress)
+        else:
+            pf: ProblemFile = parse_problem(doc, f"job {jid}", inp)
+            folder = RunFolder(out)
+            folder.prepare(overwrite=True)
+            total = pf.solver.generations if pf.solver.algorithm == "nsga2" else 1
+
+            def gen(row):
+                store.progress(jid, int(row["generation"]), total)
+                check()
+
+            result, front, basel = optimise(pf, None, 1, gen)
+            write_run(folder, pf, result, front, basel, started)
+            store.progress(jid, total, total)
+        write_report(out)
+        store.finish(jid, "done")
+    except JobCancelled:
+        store.finish(jid, "cancelled")
+    except Exception as exc:
+        store.finish(jid, "failed", f"{type(exc).__name__}: {exc}\n"
+                     + traceback.format_exc(limit=5))
+
+
+def worker_main(data_dir: str, poll_s: float = 0.2):
+    """Loop: claim a job, run it; stop on SIGTERM after the current job (or when orphaned)."""
+    store = JobStore(data_dir)
+    parent = os.getppid()
+    stopping = False
+
+    def stop(*_):
+        nonlocal stopping
+        stopping = True
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    while not stopping and os.getppid() == parent:
+        job = store.claim(os.getpid())
+        if job is None:
+            time.sleep(poll_s)
+            continue
+        run_job(store, job)

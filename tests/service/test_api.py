@@ -1,0 +1,135 @@
+"""The HTTP API in process: validation, limits, security, results (issue 6)."""
+
+import os
+
+import pytest
+from fastapi.testclient import TestClient
+
+from sbopt.service.app import Limits, create_app
+from sbopt.service.jobs import JobStore
+from sbopt.service.worker import run_job
+from tests.service.conftest import sweep_submission
+
+
+@pytest.fixture
+def client(tmp_path):
+    return TestClient(create_app(tmp_path))
+
+
+def test_submit_run_and_fetch(tmp_path, client):
+    r = client.post("/jobs", json=sweep_submission())
+    assert r.status_code == 201
+    job = r.json()
+    assert job["status"] == "queued" and job["progress"]["total"] == 2
+    assert len(job["id"]) == 22  # 128 random bits, URL-safe
+    store = JobStore(tmp_path)
+    run_job(store, store.claim(os.getpid()))  # what a worker does
+    done = client.get(f"/jobs/{job['id']}").json()
+    assert done["status"] == "done" and done["progress"] == {"done": 2, "total": 2}
+    assert "report.html" in done["results"] and "cases.csv" in done["results"]
+    report = client.get(f"/jobs/{job['id']}/results/report.html")
+    assert report.status_code == 200 and report.text.startswith("<!DOCTYPE html>")
+    csv = client.get(f"/jobs/{job['id']}/results/cases.csv")
+    assert csv.status_code == 200 and csv.text.count("\n") == 3
+    assert client.get("/jobs").json()["jobs"][0]["id"] == job["id"]
+    assert client.get("/jobs", params={"status": "queued"}).json() == {"jobs": []}
+
+
+def test_json_equivalent_of_a_problem(tmp_path, client):
+    import tomllib
+
+    from tests.conftest import PROBLEMS
+
+    doc = tomllib.loads((PROBLEMS / "thesis-test-span-placement.toml").read_text())
+    doc["span"] = "span.toml"
+    doc["solver"].update(population=8, generations=2)
+    r = client.post("/jobs", json={"kind": "problem", "document": doc, "files": {
+        "span.toml": (PROBLEMS / "thesis-test-span-27840N.toml").read_text()}})
+    assert r.status_code == 201
+    store = JobStore(tmp_path)
+    run_job(store, store.claim(os.getpid()))
+    job = client.get(f"/jobs/{r.json()['id']}").json()
+    assert job["status"] == "done" and "front.csv" in job["results"]
+
+
+BAD = [
+    ({"kind": "sweep", "toml": "base = [\n"}, 400, "toml", "malformed"),
+    ({"kind": "sweep"}, 422, "toml", "exactly one"),
+    ({"kind": "magic", "toml": "x = 1"}, 422, None, None),
+    ({"kind": "sweep", "toml": "x = 1", "extra": 1}, 422, None, None),
+    ({"kind": "problem", "toml": 'span = "../../etc/passwd"'}, 400, "span", "cannot leave"),
+    ({"kind": "problem", "toml": 'span = "s.toml"', "files": {"../s.toml": "x = 1"}}, 422,
+     "files.../s.toml", "plain file name"),
+    ({"kind": "problem", "toml": 'span = "/etc/passwd"'}, 400, "span", "include it"),
+]
+
+
+@pytest.mark.parametrize("body,status,field,text", BAD)
+def test_bad_submissions_are_refused_and_nothing_is_queued(tmp_path, client, body, status,
+                                                           field, text):
+    r = client.post("/jobs", json=body)
+    assert r.status_code == status
+    if field:
+        assert r.json()["detail"]["field"] == field and text in r.json()["detail"]["message"]
+    assert JobStore(tmp_path).list() == []
+    assert not list(tmp_path.glob("staging-*"))
+
+
+def test_invalid_values_name_the_field(tmp_path, client):
+    sub = sweep_submission()
+    sub["files"]["span.toml"] = sub["files"]["span.toml"].replace("length = 27.25",
+                                                                  "length = -27.25")
+    sub["toml"] = sub["toml"].replace('"span.length" = [27.25, 33.0]', '"wind.speed_min" = [1]')
+    r = client.post("/jobs", json=sub)
+    assert r.status_code == 400 and r.json()["detail"]["field"] == "span.length"
+    sub = sweep_submission()
+    sub["files"]["problem.toml"] += "\n[fatigue]\ncolour = 1\n"
+    r = client.post("/jobs", json=sub)
+    assert r.status_code == 400 and r.json()["detail"]["field"] == "fatigue.colour"
+    assert JobStore(tmp_path).list() == []
+
+
+def test_limits(tmp_path):
+    c = TestClient(create_app(tmp_path, limits=Limits(max_body_bytes=5000, max_cases=3,
+                                                      max_queued=2)))
+    big = sweep_submission()
+    big["files"]["pad.toml"] = "# " + "x" * 6000
+    assert c.post("/jobs", json=big).status_code == 413
+    assert c.post("/jobs", json=sweep_submission(lengths=[27.25, 30, 33, 36])).json()[
+        "detail"]["field"] == "grid"
+    assert c.post("/jobs", json=sweep_submission()).status_code == 201
+    assert c.post("/jobs", json=sweep_submission()).status_code == 201
+    r = c.post("/jobs", json=sweep_submission())
+    assert r.status_code == 429 and r.json()["detail"]["field"] == "queue"
+    assert len(JobStore(tmp_path).list()) == 2
+
+
+def test_token_is_required_when_set(tmp_path):
+    c = TestClient(create_app(tmp_path, token="s3cret"))
+    assert c.get("/health").status_code == 401
+    assert c.get("/jobs", headers={"authorization": "Bearer wrong"}).status_code == 401
+    assert c.post("/jobs", json=sweep_submission()).status_code == 401
+    assert c.get("/openapi.json").status_code == 401
+    ok = c.get("/health", headers={"authorization": "Bearer s3cret"})
+    assert ok.status_code == 200
+
+
+def test_unknown_jobs_and_results(tmp_path, client):
+    assert client.get("/jobs/nonexistent").status_code == 404
+    assert client.get("/jobs/" + "A" * 22).status_code == 404
+    job = client.post("/jobs", json=sweep_submission()).json()
+    assert client.get(f"/jobs/{job['id']}/results/../../jobs.sqlite3").status_code == 404
+    assert client.get(f"/jobs/{job['id']}/results/secret.txt").status_code == 404
+    assert client.get(f"/jobs/{job['id']}/results/report.html").status_code == 404  # not yet
+    r = client.post(f"/jobs/{job['id']}/cancel")
+    assert r.json()["status"] == "cancelled"
+    assert client.post(f"/jobs/{job['id']}/cancel").status_code == 409
+
+
+def test_refuses_public_address_without_token(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "sbopt", "serve", "--host", "0.0.0.0",
+                           "--data", str(tmp_path)], capture_output=True, text=True, timeout=30)
+    assert proc.returncode != 0 and "without an API token" in proc.stderr

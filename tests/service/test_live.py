@@ -1,0 +1,107 @@
+"""The service end to end on loopback: submit, poll, report, cancel, kill and restart, load,
+and property-based fuzzing of the API from its OpenAPI description (issue 6)."""
+
+import concurrent.futures as cf
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from sbopt.io.sweep_file import parse_sweep
+from sbopt.run.sweep import load_records, run_sweep
+from tests.service.conftest import Server, sweep_submission
+
+
+def test_submit_poll_and_fetch_the_report(server):
+    status, job = server.request("POST", "/jobs", sweep_submission())
+    assert status == 201
+    done = server.wait(job["id"])
+    assert done["status"] == "done", done["error"]
+    status, html = server.request("GET", f"/jobs/{job['id']}/results/report.html", raw=True)
+    assert status == 200 and b"<h1>sbopt sweep svc" in html
+
+
+def test_cancel_a_running_job(server):
+    status, job = server.request("POST", "/jobs", sweep_submission(
+        lengths=[27.25 + i for i in range(12)], population=12, generations=6))
+    server.wait(job["id"], ("running",))
+    status, _ = server.request("POST", f"/jobs/{job['id']}/cancel")
+    assert status == 200
+    final = server.wait(job["id"])
+    assert final["status"] == "cancelled" and final["progress"]["done"] < 12
+
+
+def test_kill_the_server_mid_sweep_and_restart(tmp_path):
+    sub = sweep_submission(lengths=[27.25, 29.0, 31.0, 33.0, 35.0, 37.0], population=12,
+                           generations=5)
+    s = Server(tmp_path / "data").start()
+    status, job = s.request("POST", "/jobs", sub)
+    jid = job["id"]
+    import time
+
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        _, j = s.request("GET", f"/jobs/{jid}")
+        if j["progress"]["done"] >= 2:
+            break
+        time.sleep(0.05)
+    s.kill()  # server and worker, SIGKILL
+    s2 = Server(tmp_path / "data").start()
+    try:
+        final = s2.wait(jid)
+        assert final["status"] == "done" and final["attempts"] == 2
+    finally:
+        s2.stop()
+    # the same results as an uninterrupted run of the same sweep
+    ref = tmp_path / "ref"
+    inp = Path(tempfile.mkdtemp())
+    for name, text in sub["files"].items():
+        (inp / name).write_text(text)
+    import tomllib
+
+    run_sweep(parse_sweep(tomllib.loads(sub["toml"]), "ref", inp), ref, inp)
+    got = load_records(tmp_path / "data" / "jobs" / jid / "run")
+    want = load_records(ref)
+    assert {k: r["front"] for k, r in got.items()} == {k: r["front"] for k, r in want.items()}
+
+
+def test_burst_of_concurrent_submissions_and_polls(tmp_path):
+    """200 requests from 20 clients on loopback: no 5xx, no lost or duplicated job."""
+    s = Server(tmp_path / "data", workers=0).start()
+    try:
+        sub = sweep_submission()
+
+        def work(i):
+            if i % 5 == 0:
+                return s.request("POST", "/jobs", sub)
+            return s.request("GET", "/jobs?status=queued")
+
+        with cf.ThreadPoolExecutor(20) as pool:
+            results = list(pool.map(work, range(200)))
+        codes = [c for c, _ in results]
+        assert all(c < 500 for c in codes)
+        ids = [b["id"] for c, b in results if c == 201]
+        assert len(ids) == 40 and len(set(ids)) == 40
+        _, listing = s.request("GET", "/jobs")
+        assert sorted(j["id"] for j in listing["jobs"]) == sorted(ids)
+    finally:
+        s.stop()
+
+
+schemathesis = pytest.importorskip("schemathesis")
+
+
+def _app():
+    from sbopt.service.app import create_app
+
+    return create_app(tempfile.mkdtemp())
+
+
+schema = schemathesis.openapi.from_asgi("/openapi.json", _app())
+
+
+@schema.parametrize()
+@__import__("hypothesis").settings(max_examples=25, deadline=None)
+def test_fuzz_the_api_from_its_openapi_description(case):
+    response = case.call()
+    assert response.status_code < 500, (case.method, case.path, response.text[:300])
