@@ -146,10 +146,12 @@ def _cmd_optimise(args) -> int:
         bar = tqdm(total=pf.solver.generations, desc=f"NSGA-II {pf.problem.name}",
                    unit="gen", file=sys.stderr, disable=None)
 
-        def progress(row):
+        def on_generation(row):
             bar.update(1)
             best = {k[5:]: f"{v:.4g}" for k, v in row.items() if k.startswith("best_")}
             bar.set_postfix(best, refresh=False)
+
+        progress = on_generation
 
     try:
         if args.jobs > 1:

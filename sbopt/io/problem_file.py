@@ -29,12 +29,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from sbopt.io.span_file import (SPAN_TABLES, SpanFileError, _damping_law, _Reader, load_span,
-                                parse_damper_type, parse_span)
+from sbopt.io.span_file import (SPAN_TABLES, _damping_law, _Reader, load_span,
+                                parse_damper_type, parse_span, read_toml)
 from sbopt.problems.placement import Design, Excitation, Fatigue, PlacementProblem, WindBand
 from sbopt.solvers.settings import SolverSettings
 
@@ -320,12 +319,5 @@ def _reach(damper):
 def load_problem(path) -> ProblemFile:
     """Read and validate a problem file (TOML); raises SpanFileError naming the field."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SpanFileError("<file>", f"cannot read: {exc.strerror}", str(path)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpanFileError("<toml>", f"malformed TOML: {exc}", str(path)) from None
+    data = read_toml(path)
     return parse_problem(data, str(path), path.parent)

@@ -25,7 +25,7 @@ from sbopt.physics.damping import ConstantDamping, ThesisSelfDamping
 from sbopt.physics.span import Span
 
 __all__ = ["SpanFileError", "load_span", "parse_span", "parse_damper_type", "span_to_dict",
-           "SPAN_TABLES"]
+           "read_toml", "SPAN_TABLES"]
 
 SPAN_TABLES = ("conductor", "span", "conductor_damping", "dampers")
 
@@ -269,18 +269,23 @@ def parse_damper_type(data, source: str, path: str, length_m: float):
     return _damper(_Reader(source), data, path, length_m, template=True)
 
 
-def load_span(path) -> Span:
-    """Read and validate a span file (TOML)."""
+def read_toml(path) -> dict:
+    """The tables of a TOML file; SpanFileError if it cannot be read or is malformed."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise SpanFileError("<file>", f"cannot read: {exc.strerror}", str(path)) from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpanFileError("<toml>", f"malformed TOML: {exc}", str(path)) from None
-    return parse_span(data, str(path), base_dir=path.parent)
+
+
+def load_span(path) -> Span:
+    """Read and validate a span file (TOML)."""
+    path = Path(path)
+    return parse_span(read_toml(path), str(path), base_dir=path.parent)
 
 
 def _arm_dict(arm: DamperArm):

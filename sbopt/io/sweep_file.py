@@ -23,7 +23,7 @@ import json
 import tomllib
 from pathlib import Path
 
-from sbopt.io.span_file import SpanFileError, _Reader
+from sbopt.io.span_file import SpanFileError, _Reader, read_toml
 
 __all__ = ["SweepSpec", "load_sweep", "parse_sweep", "SweepCase"]
 
@@ -124,12 +124,5 @@ def parse_sweep(data: dict, source: str = "<input>", base_dir=None) -> SweepSpec
 
 def load_sweep(path) -> SweepSpec:
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SpanFileError("<file>", f"cannot read: {exc.strerror}", str(path)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpanFileError("<toml>", f"malformed TOML: {exc}", str(path)) from None
+    data = read_toml(path)
     return parse_sweep(data, str(path), path.parent)

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from sbopt.io.span_file import load_span
-from sbopt.physics.conductor import Conductor, bare_span_frequencies_hz
+from sbopt.physics.conductor import bare_span_frequencies_hz
 from sbopt.physics.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
 from sbopt.physics.modes import modes, natural_frequencies_hz
 from sbopt.physics.span import Span, eigenvalue_count, layout
