@@ -205,6 +205,15 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
             if key not in ut:
                 continue
             vals = ut[key]
+            if key == "damping_law":
+                from sbopt.physics.self_damping import LAW_EXPONENTS
+
+                known = ("thesis-eq-2.8", *LAW_EXPONENTS)
+                if not isinstance(vals, list) or not vals or any(v not in known for v in vals):
+                    r.fail("uncertainty.damping_law", "must be a list of law names: "
+                           + ", ".join(known))
+                values.append((key, tuple(vals)))
+                continue
             if (not isinstance(vals, list) or not vals or not all(
                     isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
                     for v in vals)):

@@ -29,9 +29,9 @@ __all__ = ["Uncertainty", "scenarios", "scenario_problem", "evaluate_robust",
            "split_robust_metrics", "sensitivity"]
 
 PARAMETERS = ("tension_percent_rts", "tension", "strouhal_number", "speed_min", "speed_max",
-              "bending_stiffness", "damping_ratio", "messenger_loss_factor")
+              "bending_stiffness", "damping_ratio", "damping_law", "messenger_loss_factor")
 UNITS = {"tension_percent_rts": "% RTS", "tension": "N", "strouhal_number": "", "speed_min":
-         "m/s", "speed_max": "m/s", "bending_stiffness": "N m^2", "damping_ratio": "",
+         "m/s", "speed_max": "m/s", "bending_stiffness": "N m^2", "damping_ratio": "", "damping_law": "(law name)",
          "messenger_loss_factor": ""}
 
 
@@ -74,6 +74,12 @@ def scenario_problem(problem: PlacementProblem, changes: dict) -> PlacementProbl
                 span.conductor, bending_stiffness_n_m2=v))
         elif key == "damping_ratio":
             ex = dataclasses.replace(ex, damping=ConstantDamping(v))
+        elif key == "damping_law":  # a named law: thesis-eq-2.8 or a self-damping power law
+            from sbopt.physics.damping import ThesisSelfDamping
+            from sbopt.physics.self_damping import self_damping_law
+
+            law = ThesisSelfDamping() if v == "thesis-eq-2.8" else self_damping_law(v, c)
+            ex = dataclasses.replace(ex, damping=law)
         elif key == "messenger_loss_factor":
             if isinstance(damper, DoubleBeamDamper):
                 damper = dataclasses.replace(damper, messenger_loss_factor=v)
@@ -87,7 +93,8 @@ def scenarios(unc: Uncertainty) -> list[dict]:
     out = [{}]
     if unc.combination == "corners":  # the corners of the box: each input at an extreme
         keys = [k for k, _ in unc.values]
-        ends = [(min(v), max(v)) if len(v) > 1 else (None, v[0]) for _, v in unc.values]
+        ends = [(None,) + tuple(v) if isinstance(v[0], str) else
+                ((min(v), max(v)) if len(v) > 1 else (None, v[0])) for _, v in unc.values]
         for combo in itertools.product(*ends):
             change = {k: v for k, v in zip(keys, combo) if v is not None}
             if change:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from fastapi import Depends, FastAPI, HTTPException, Query, Request
+from fastapi import Depends, FastAPI, File, Form, HTTPException, Query, Request, UploadFile
 from fastapi.responses import FileResponse, JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -144,42 +144,36 @@ def create_app(data_dir, token: str | None = None, limits: Limits = Limits()) ->
         return {"status": "ok", "version": __version__,
                 "queued": store.count("queued"), "running": store.count("running")}
 
-    @app.post("/jobs", status_code=201, response_model=Job, dependencies=[Depends(auth)],
-              responses={400: {"model": Problem}, 413: {"model": Problem},
-                         422: {"model": Problem}, 429: {"model": Problem}})
-    async def submit(sub: Submission, request: Request):
+    def accept(kind, toml_text, document, files):
         from sbopt.io.problem_file import parse_problem
         from sbopt.io.span_file import SpanFileError
         from sbopt.io.sweep_file import parse_sweep
 
-        body = await request.body()
-        if len(body) > limits.max_body_bytes:
-            return _error(413, "body", f"request larger than {limits.max_body_bytes} bytes")
-        if (sub.toml is None) == (sub.document is None):
+        if (toml_text is None) == (document is None):
             return _error(422, "toml", "give exactly one of toml (the file's text) and "
                                        "document (its JSON equivalent)")
-        if len(sub.files) > limits.max_files:
+        if len(files) > limits.max_files:
             return _error(422, "files", f"at most {limits.max_files} files")
-        for name in sub.files:
+        for name in files:
             if not FILE_NAME.match(name) or name == "document.json":
                 return _error(422, f"files.{name}", "a plain file name (letters, digits, . _ -;"
                                                      " no folders), not document.json")
-        if sub.toml is not None:
+        if toml_text is not None:
             try:
-                doc = tomllib.loads(sub.toml)
+                doc = tomllib.loads(toml_text)
             except tomllib.TOMLDecodeError as exc:
                 return _error(400, "toml", f"malformed TOML: {exc}")
         else:
-            doc = sub.document
+            doc = document
         docs = [("", doc)]
-        for fname, text in sub.files.items():
+        for fname, text in files.items():
             try:
                 docs.append((f"files.{fname}.", tomllib.loads(text)))
             except tomllib.TOMLDecodeError as exc:
                 return _error(400, f"files.{fname}", f"malformed TOML: {exc}")
         for prefix, d in docs:
             for field, ref in _references(d):
-                if ref not in sub.files:
+                if ref not in files:
                     return _error(400, prefix + field, f"names the file {ref!r}: include it in "
                                   "files (plain names only; paths cannot leave the job)")
         if store.count("queued") >= limits.max_queued:
@@ -187,10 +181,10 @@ def create_app(data_dir, token: str | None = None, limits: Limits = Limits()) ->
                                         "later")
         staging = Path(tempfile.mkdtemp(prefix="staging-", dir=store.data_dir))
         try:
-            for name, text in sub.files.items():
+            for name, text in files.items():
                 (staging / name).write_text(text, encoding="utf-8")
             try:
-                if sub.kind == "sweep":
+                if kind == "sweep":
                     spec = parse_sweep(doc, "submission", staging)
                     if len(spec.cases) > limits.max_cases:
                         return _error(422, "grid", f"{len(spec.cases)} cases; at most "
@@ -209,11 +203,39 @@ def create_app(data_dir, token: str | None = None, limits: Limits = Limits()) ->
             target = store.job_dir(job_id)
             target.mkdir(parents=True)
             staging.rename(target / "input")
-            job = store.add(job_id, sub.kind, name, total)
-            return JobStore.public(job)
+            return JSONResponse(status_code=201,
+                                content=JobStore.public(store.add(job_id, kind, name, total)))
         finally:
             if staging.exists():
                 shutil.rmtree(staging, ignore_errors=True)
+
+    @app.post("/jobs", status_code=201, response_model=Job, dependencies=[Depends(auth)],
+              responses={400: {"model": Problem}, 413: {"model": Problem},
+                         422: {"model": Problem}, 429: {"model": Problem}})
+    async def submit(sub: Submission, request: Request):
+        """Submit a problem or a sweep as JSON (TOML text or its JSON equivalent + files)."""
+        body = await request.body()
+        if len(body) > limits.max_body_bytes:
+            return _error(413, "body", f"request larger than {limits.max_body_bytes} bytes")
+        return accept(sub.kind, sub.toml, sub.document, sub.files)
+
+    @app.post("/jobs/upload", status_code=201, response_model=Job,
+              dependencies=[Depends(auth)],
+              responses={400: {"model": Problem}, 413: {"model": Problem},
+                         422: {"model": Problem}, 429: {"model": Problem}})
+    async def upload(kind: Literal["problem", "sweep"] = Form(...),
+                     main: UploadFile = File(...), files: list[UploadFile] = File(default=[])):
+        """The same as POST /jobs from files: ``curl -F kind=sweep -F main=@sweep.toml
+        -F files=@problem.toml -F files=@span.toml .../jobs/upload``."""
+        texts = {}
+        try:
+            main_text = (await main.read()).decode("utf-8")
+            for f in files:
+                texts[Path(f.filename or "").name if f.filename else ""] = (
+                    await f.read()).decode("utf-8")
+        except UnicodeDecodeError:
+            return _error(400, "files", "files must be UTF-8 text (TOML)")
+        return accept(kind, main_text, None, texts)
 
     @app.get("/jobs", response_model=JobList, dependencies=[Depends(auth)])
     def list_jobs(status: Literal["queued", "running", "done", "failed", "cancelled"] |

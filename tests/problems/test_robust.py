@@ -98,3 +98,23 @@ def test_corner_scenarios():
     sc = scenarios(unc)
     assert len(sc) == 1 + 4 - 0 and {"tension_percent_rts": 18.0, "strouhal_number": 0.185} in sc
     assert {"tension_percent_rts": 22.0} in sc and {"tension_percent_rts": 20.0} not in sc
+
+
+def test_damping_law_as_an_uncertain_choice():
+    """Issue 7: the conductor damping law itself is uncertain (the choice of law alone moves
+    results a lot; domain notes)."""
+    from sbopt.physics.damping import ThesisSelfDamping
+    from sbopt.physics.self_damping import PowerLawSelfDamping
+    from sbopt.problems.robust import scenario_problem
+
+    p = problem(objectives=(WORST,))
+    q = scenario_problem(p, {"damping_law": "noiseux-1991"})
+    assert isinstance(q.excitation.damping, PowerLawSelfDamping)
+    assert isinstance(scenario_problem(p, {"damping_law": "thesis-eq-2.8"}).excitation.damping,
+                      ThesisSelfDamping)
+    lay = Layouts(np.array([[2.377]]), np.array([[2.377]]), np.array([[1]]), np.array([[1]]))
+    unc = Uncertainty((("damping_law", ("thesis-eq-2.8",)),))
+    res = evaluate_robust(p, lay, unc, (f"robust_{WORST}",))
+    law_alone = evaluate_layouts(scenario_problem(p, {"damping_law": "thesis-eq-2.8"}), lay,
+                                 (WORST,))[WORST]
+    assert res[f"robust_{WORST}"][0] == pytest.approx(max(res[WORST][0], law_alone[0]))

@@ -133,3 +133,19 @@ def test_refuses_public_address_without_token(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "sbopt", "serve", "--host", "0.0.0.0",
                            "--data", str(tmp_path)], capture_output=True, text=True, timeout=30)
     assert proc.returncode != 0 and "without an API token" in proc.stderr
+
+
+def test_upload_the_shipped_example_sweep_as_files(tmp_path, client):
+    """What `curl -F kind=sweep -F main=@... -F files=@...` sends (README)."""
+    from tests.conftest import PROBLEMS
+
+    names = ("thesis-test-span-placement.toml", "thesis-test-span-27840N.toml")
+    r = client.post("/jobs/upload", data={"kind": "sweep"}, files=[
+        ("main", ("line-example-sweep.toml", (PROBLEMS / "line-example-sweep.toml").read_bytes())),
+        *[("files", (n, (PROBLEMS / n).read_bytes())) for n in names]])
+    assert r.status_code == 201, r.text
+    assert r.json()["progress"]["total"] == 12
+    bad = client.post("/jobs/upload", data={"kind": "sweep"}, files=[
+        ("main", ("s.toml", (PROBLEMS / "line-example-sweep.toml").read_bytes()))])
+    assert bad.status_code == 400 and bad.json()["detail"]["field"] == "base"
+    assert len(JobStore(tmp_path).list()) == 1
