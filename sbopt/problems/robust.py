@@ -138,16 +138,25 @@ def evaluate_robust(problem: PlacementProblem, layouts: Layouts, unc: Uncertaint
     base_names, _ = split_robust_metrics(metrics)
     base_names = tuple(n for n in base_names if n != "damper_count")
     nominal = evaluate_layouts(problem, layouts, base_names)
+    shifts = _shifts(layouts, unc.position_tolerance_m)
+    b = layouts.size
+    stacked = Layouts(*(np.concatenate([getattr(x, k) for x in shifts])
+                        for k in ("end_a_m", "end_b_m", "flip_a", "flip_b")))
     stacks = {n: [] for n in base_names}
     which = []
     for i, change in enumerate(scenarios(unc)):
-        p = scenario_problem(problem, change) if change else problem
-        for shifted in _shifts(layouts, unc.position_tolerance_m):
-            res = nominal if (not change and shifted is layouts) else \
-                evaluate_layouts(p, shifted, base_names)
-            for n in base_names:
-                stacks[n].append(res[n])
-            which.append(i)
+        if change:  # every shift of every layout in one batched solve
+            res = evaluate_layouts(scenario_problem(problem, change), stacked, base_names)
+        elif len(shifts) > 1:
+            tail = Layouts(*(getattr(stacked, k)[b:] for k in ("end_a_m", "end_b_m", "flip_a",
+                                                                "flip_b")))
+            rest = evaluate_layouts(problem, tail, base_names)
+            res = {n: np.concatenate([nominal[n], rest[n]]) for n in base_names}
+        else:
+            res = nominal
+        for n in base_names:
+            stacks[n].extend(res[n].reshape(len(shifts), b))
+        which.extend([i] * len(shifts))
     out = dict(nominal)
     which = np.asarray(which)
     fragile = np.zeros(layouts.size, dtype=bool)
