@@ -14,10 +14,11 @@ from sbopt.physics.conductor import bare_span_frequencies_hz
 from sbopt.physics.dampers import DoubleBeamDamper
 from sbopt.physics.damping import DampingLaw
 from sbopt.physics.modes import modes
-from sbopt.physics.response import PointForce, harmonic_response
+from sbopt.physics.response import DistributedForce, PointForce, harmonic_response
 from sbopt.physics.span import Span
 
-__all__ = ["spectrum_table", "response_table", "default_band_hz", "assumptions"]
+__all__ = ["spectrum_table", "mode_shape_table", "response_table", "default_band_hz",
+           "assumptions"]
 
 
 def default_band_hz(span: Span, wind_min_m_s=1.0, wind_max_m_s=7.0, strouhal_number=0.2):
@@ -57,6 +58,37 @@ def spectrum_table(span: Span, count: int | None = None, max_frequency_hz: float
     return table
 
 
+def mode_shape_table(span: Span, count: int | None = None,
+                     max_frequency_hz: float | None = None, min_frequency_hz: float = 0.0,
+                     points: int = 201) -> pd.DataFrame:
+    """Mass-normalised mode shapes on a grid: one row per (mode, part, position).
+
+    part: "conductor" (position x from x = 0, m) or "damper_<i>_<arm>" (position from the
+    clamp along the arm, m); displacement in m per sqrt(kg) of modal mass.
+    """
+    ms = modes(span, count=count, max_frequency_hz=max_frequency_hz,
+               min_frequency_hz=min_frequency_hz)
+    x = np.linspace(0.0, span.length_m, points)
+    frames = []
+    w = ms.conductor_shape(x)
+    for r in range(ms.frequencies_hz.size):
+        frames.append(pd.DataFrame({"mode": r + 1, "frequency_hz": ms.frequencies_hz[r],
+                                    "part": "conductor", "position_m": x,
+                                    "displacement": w[r]}))
+    for i, d in enumerate(span.dampers):
+        if not isinstance(d, DoubleBeamDamper):
+            continue
+        for arm_name, arm in (("inboard", d.inboard), ("outboard", d.outboard)):
+            xm = np.linspace(0.0, arm.messenger_length_m, 21)
+            u = ms.arm_shape(i, arm_name, xm)
+            for r in range(ms.frequencies_hz.size):
+                frames.append(pd.DataFrame({"mode": r + 1,
+                                            "frequency_hz": ms.frequencies_hz[r],
+                                            "part": f"damper_{i}_{arm_name}",
+                                            "position_m": xm, "displacement": u[r]}))
+    return pd.concat(frames, ignore_index=True)
+
+
 def bare_mode_count(span: Span, max_frequency_hz: float) -> int:
     """Number of bare-span modes up to max_frequency_hz (Hz); the rest are damper modes."""
     n = 1
@@ -68,13 +100,17 @@ def bare_mode_count(span: Span, max_frequency_hz: float) -> int:
 
 def response_table(span: Span, frequency_hz, force_position_m: float | None = None,
                    force_amplitude_n: float = 1.0, damping: DampingLaw | None = None,
-                   strouhal_number: float = 0.2) -> pd.DataFrame:
-    """Forced response per frequency for one harmonic point force (default at mid-span).
+                   strouhal_number: float = 0.2,
+                   distributed_n_per_m: float | None = None) -> pd.DataFrame:
+    """Forced response per frequency for one harmonic point force (default at mid-span) or,
+    with distributed_n_per_m, a uniform load along the span (N/m).
 
     Columns carry units: amplitudes in m (zero-to-peak), strains in microstrain, powers in W.
     """
     x_f = 0.5 * span.length_m if force_position_m is None else float(force_position_m)
-    r = harmonic_response(span, frequency_hz, PointForce(x_f, force_amplitude_n), damping)
+    load = (PointForce(x_f, force_amplitude_n) if distributed_n_per_m is None
+            else DistributedForce(distributed_n_per_m))
+    r = harmonic_response(span, frequency_hz, load, damping)
     c = span.conductor
     table = pd.DataFrame({
         "frequency_hz": r.frequency_hz,
@@ -95,6 +131,8 @@ def response_table(span: Span, frequency_hz, force_position_m: float | None = No
         table[f"damper_{i}_clamp_strain_microstrain"] = r.damper_clamp_strain(i) * 1e6
         table[f"damper_{i}_power_w"] = r.damper_power_w(i)
         table[f"damper_{i}_clamp_force_n"] = np.abs(r.clamp_force(i)[:, 0])
+        for name, motion in r.counterweights(i).items():
+            table[f"damper_{i}_{name}_displacement_m"] = np.abs(motion[:, 0])
     table["input_power_w"] = r.input_power_w
     table["conductor_power_w"] = r.conductor_power_w
     table["conductor_damping_ratio"] = r.damping_ratio

@@ -78,6 +78,12 @@ def _cmd_modes(args) -> int:
         raise UsageError("--max-frequency must exceed --min-frequency")
     table = spectrum_table(span, count=args.count, max_frequency_hz=args.max_frequency,
                            min_frequency_hz=args.min_frequency)
+    if args.shapes:
+        from sbopt.analysis import mode_shape_table
+
+        shapes = mode_shape_table(span, count=args.count, max_frequency_hz=args.max_frequency,
+                                  min_frequency_hz=args.min_frequency)
+        write_text_atomic(args.shapes, shapes.to_csv(index=False))
     if args.json:
         _emit(json.dumps({"frequencies_hz": table["frequency_hz"].tolist()}) + "\n", args.output)
         return 0
@@ -106,9 +112,15 @@ def _cmd_response(args) -> int:
     if not 0 < x_f < span.length_m:
         raise UsageError(f"--force-position must lie inside the span (0, {span.length_m:g}) m")
     freqs = np.linspace(f_lo, f_hi, args.points)
-    table = response_table(span, freqs, x_f, args.force_amplitude, args.damping)
+    if args.distributed is not None and (not np.isfinite(args.distributed) or
+                                         args.distributed <= 0):
+        raise UsageError("--distributed must be a positive load in N/m")
+    table = response_table(span, freqs, x_f, args.force_amplitude, args.damping,
+                           distributed_n_per_m=args.distributed)
     notes = assumptions(span, args.damping)
-    notes["force"] = f"{args.force_amplitude:g} N harmonic point force at x = {x_f:g} m"
+    notes["force"] = (f"{args.force_amplitude:g} N harmonic point force at x = {x_f:g} m"
+                      if args.distributed is None else
+                      f"uniform {args.distributed:g} N/m along the span, in phase")
     if args.format == "json":
         body = {"assumptions": notes, **{k: table[k].tolist() for k in table.columns}}
         _emit(json.dumps(body) + "\n", args.output)
@@ -541,6 +553,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true",
                    help='print one JSON object {"frequencies_hz": [...]}')
     m.add_argument("--output", help="write to this file (atomically) instead of stdout")
+    m.add_argument("--shapes", help="also write the mass-normalised mode shapes of the "
+                                    "conductor and every messenger arm to this CSV")
     m.set_defaults(run=_cmd_modes)
 
     r = sub.add_parser("response", help="forced response to a harmonic point force")
@@ -548,6 +562,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force-position", type=float, help="m from x = 0 (default mid-span)")
     r.add_argument("--force-amplitude", type=_positive("--force-amplitude"), default=1.0,
                    help="N (default 1)")
+    r.add_argument("--distributed", type=float,
+                   help="instead of the point force: a uniform load along the span, N/m")
     r.add_argument("--from-hz", type=_positive("--from-hz"),
                    help="first frequency, Hz (default Strouhal frequency at 1 m/s)")
     r.add_argument("--to-hz", type=_positive("--to-hz"),

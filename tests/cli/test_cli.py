@@ -93,3 +93,24 @@ def test_console_entry_point_runs():
     proc = subprocess.run([sys.executable, "-m", "sbopt", "modes", "/nonexistent.toml",
                            "--count", "2"], capture_output=True, text=True)
     assert proc.returncode == 2 and "cannot read" in proc.stderr
+
+
+def test_mode_shapes_csv_and_distributed_response(tmp_path, capsys):
+    import pandas as pd
+
+    shapes = tmp_path / "shapes.csv"
+    assert main(["modes", TEST_SPAN, "--count", "4", "--json", "--shapes", str(shapes)]) == 0
+    t = pd.read_csv(shapes)
+    assert set(t["part"]) == {"conductor", "damper_0_inboard", "damper_0_outboard"}
+    assert sorted(t["mode"].unique()) == [1, 2, 3, 4]
+    c = t[(t.part == "conductor") & (t["mode"] == 1)]
+    assert c.displacement.iloc[0] == pytest.approx(0, abs=1e-12)  # pinned supports
+    assert c.displacement.iloc[-1] == pytest.approx(0, abs=1e-12)
+    assert c.displacement.abs().max() > 0.1  # mass-normalised: ~ sqrt(2 / (m L))
+    capsys.readouterr()
+    assert main(["response", TEST_SPAN, "--points", "6", "--distributed", "0.5", "--format",
+                 "json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert "uniform 0.5 N/m" in obj["assumptions"]["force"]
+    assert len(obj["damper_0_inboard_displacement_m"]) == 6
+    assert main(["response", TEST_SPAN, "--distributed", "-1"]) == 2
