@@ -278,10 +278,10 @@ def _read_csv(path):
 def _cmd_calibrate(args) -> int:
     import datetime
     import hashlib
+    from pathlib import Path
 
-    digest = hashlib.sha256(open(args.data, "rb").read()).hexdigest() if \
-        __import__("os").path.isfile(args.data) else None
     data = _read_csv(args.data)
+    digest = hashlib.sha256(Path(args.data).read_bytes()).hexdigest()
     stamp = datetime.date.today().isoformat()
     if args.what == "self-damping":
         from sbopt.calibration.self_damping import fit_self_damping

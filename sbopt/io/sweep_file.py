@@ -23,7 +23,7 @@ import json
 import tomllib
 from pathlib import Path
 
-from sbopt.io.span_file import SpanFileError, _Reader, read_toml
+from sbopt.io.span_file import _Reader, read_toml
 
 __all__ = ["SweepSpec", "load_sweep", "parse_sweep", "SweepCase"]
 
@@ -112,10 +112,8 @@ def parse_sweep(data: dict, source: str = "<input>", base_dir=None) -> SweepSpec
             index = len(cases)
             key = json.dumps(overrides, sort_keys=True, default=str)
             cid = f"case-{index:04d}-{hashlib.sha256(key.encode()).hexdigest()[:8]}"
-            try:  # validate now: a bad case stops the sweep before anything is written
-                parse_problem(problem, f"{source} [{cid}: {key}]", base_path.parent)
-            except SpanFileError:
-                raise
+            # validate now: a bad case stops the sweep before anything is written
+            parse_problem(problem, f"{source} [{cid}: {key}]", base_path.parent)
             cases.append(SweepCase(id=cid, index=index, overrides=overrides, problem=problem))
     digest = hashlib.sha256(json.dumps({"sweep": data, "cases": [c["problem"] for c in cases]},
                                        sort_keys=True, default=str).encode()).hexdigest()

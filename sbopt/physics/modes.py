@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbopt.physics.beam import segment_field, wavenumbers
+from sbopt.physics.batch import conductor_wavenumbers
+from sbopt.physics.beam import segment_field
 from sbopt.physics.conductor import bare_span_frequencies_hz
 from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.span import Layout, Span, eigenvalue_count, global_stiffness, layout
@@ -76,11 +77,7 @@ def field_at(span: Span, lay: Layout, omega, nodal, x_m, loss_factor=0.0, deriva
     x = np.atleast_1d(np.asarray(x_m, dtype=float))
     if np.any((x < 0) | (x > span.length_m)):
         raise ValueError("field points must lie within the span")
-    c = span.conductor
-    eta = np.broadcast_to(np.asarray(loss_factor, dtype=float), np.shape(omega))
-    t = span.tension_n * (1.0 + 1j * eta)
-    ei = c.bending_stiffness_n_m2 * (1.0 + 1j * eta)
-    alpha, beta = wavenumbers(omega, t, ei, c.mass_per_length_kg_m)
+    alpha, beta, _ = conductor_wavenumbers(span.conductor, span.tension_n, omega, loss_factor)
     nodal = np.asarray(nodal)
     seg = np.clip(np.searchsorted(lay.positions_m, x, side="right") - 1, 0,
                   len(lay.positions_m) - 2)

@@ -14,7 +14,7 @@ import numpy as np
 
 from sbopt.physics import batch as _batch
 from sbopt.physics.beam import (segment_envelope, segment_field, segment_integral,
-                                segment_stiffness, wavenumbers)
+                                segment_stiffness)
 from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.damping import DampingLaw
 from sbopt.physics.modes import field_at
@@ -67,11 +67,7 @@ def _solve(span, lay, omega, eta, forces):
 
 
 def _conductor_wavenumbers(span, omega, eta):
-    c = span.conductor
-    t = span.tension_n * (1.0 + 1j * eta)
-    ei = c.bending_stiffness_n_m2 * (1.0 + 1j * eta)
-    al, be = wavenumbers(omega, t, ei, c.mass_per_length_kg_m)
-    return al, be, ei
+    return _batch.conductor_wavenumbers(span.conductor, span.tension_n, omega, eta)
 
 
 def _homogeneous(nodal, particular):

@@ -83,10 +83,6 @@ class Evaluation:
     metrics: dict[str, np.ndarray]
 
 
-def _evaluate_group(problem: PlacementProblem, layouts: Layouts) -> dict[str, np.ndarray]:
-    return evaluate_layouts(problem, layouts)
-
-
 def _take(lay: Layouts, sel) -> Layouts:
     return Layouts(lay.end_a_m[sel], lay.end_b_m[sel], lay.flip_a[sel], lay.flip_b[sel])
 
@@ -105,11 +101,11 @@ def evaluate_designs(problem: PlacementProblem, designs, parallel=None, n_chunks
         for start in range(0, idx.size, size):
             tasks.append((idx[start:start + size], _take(lay, slice(start, start + size))))
     if parallel is None:
-        results = [_evaluate_group(problem, lay) for _, lay in tasks]
+        results = [evaluate_layouts(problem, lay) for _, lay in tasks]
     else:
         from joblib import delayed
 
-        results = parallel(delayed(_evaluate_group)(problem, lay) for _, lay in tasks)
+        results = parallel(delayed(evaluate_layouts)(problem, lay) for _, lay in tasks)
     metrics: dict[str, np.ndarray] = {}
     for (idx, _), res in zip(tasks, results):
         for key, val in res.items():

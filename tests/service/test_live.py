@@ -6,6 +6,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from sbopt.io.sweep_file import parse_sweep
 from sbopt.run.sweep import load_records, run_sweep
@@ -101,7 +102,7 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", _app())
 
 
 @schema.parametrize()
-@__import__("hypothesis").settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None)
 def test_fuzz_the_api_from_its_openapi_description(case):
     response = case.call()
     assert response.status_code < 500, (case.method, case.path, response.text[:300])
