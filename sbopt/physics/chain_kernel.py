@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+_LN2 = math.log(2.0)
+
 __all__ = ["grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points"]
 
 
@@ -284,15 +286,25 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     return nodal, curv, famp
 
 
+@njit(cache=True, inline="always")
+def _rescaled(z, log_scale):
+    """z brought back to magnitude ~1 by a power of 2 when it leaves [1e-100, 1e100], its log
+    added to log_scale: (z, log_scale) with the same z exp(log_scale)."""
+    size = abs(z.real) + abs(z.imag)
+    if 1e-100 < size < 1e100:
+        return z, log_scale
+    _, e = math.frexp(size)
+    return z * math.ldexp(1.0, -e), log_scale + e * _LN2
+
+
 @njit(cache=True)
-def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support,
-                dg, up):
+def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
     """The characteristic function ``(phase, log|.|)`` of row r at the mass shift mu_r.
 
-    Its segment, assembly and elimination steps repeat :func:`_point`'s on purpose: written
-    through shared helpers (segments into work arrays, then assembly, then elimination) the
-    coupled EBM's Newton pass runs 30 % slower, and it is the EBM's largest cost. The two are
-    held to the same array reference by tests/physics/test_batch.py."""
+    The same segment stiffnesses and block elimination as :func:`_point`, streamed: each node's
+    block is assembled, constrained and eliminated as soon as its segments are known, in local
+    variables (no work arrays, which cost the Newton pass, the coupled EBM's largest cost, a
+    third of its time). Held to the array reference by tests/physics/test_batch.py."""
     n_seg = lengths.shape[1]
     n = n_seg + 1
     nd = nodes.shape[1]
@@ -303,115 +315,100 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
     al, be = _wavenumbers(complex(tension, 0.0), eib, mass * omega_r ** 2 + mu_r)
     ab = al * be
     k2 = al * al + be * be
-    phase = 1.0 + 0j
+    # the product of the factors, kept in range by powers of 2 (one log and one phase at the end)
+    prod = 1.0 + 0j
     log_abs = 0.0
+    r00 = r01 = r11 = 0j  # the previous segment's block at its right-hand node
+    u00 = u01 = u10 = u11 = 0j  # its coupling block (left node, right node)
+    q00 = q01 = q10 = q11 = 0j  # the inverse of the previous node's Schur complement
     for i in range(n):
-        dg[i, 0, 0] = 0.0
-        dg[i, 0, 1] = 0.0
-        dg[i, 1, 1] = 0.0
-    for s in range(n_seg):
-        c = 0.5 * lengths[r, s]
-        zr, zi = al.real * c, al.imag * c
-        shift = abs(zi)
-        cz, sz = math.cos(zr), math.sin(zr)
-        g = math.exp(-2.0 * shift)
-        g1, g2 = (g, 1.0) if zi > 0 else (1.0, g)
-        e1 = complex(g1 * cz, g1 * sz)
-        e2 = complex(g2 * cz, -g2 * sz)
-        sh = (e1 - e2) * -0.5j
-        ch = (e1 + e2) * 0.5
-        e = cmath.exp(-2.0 * be * c)
-        t = (1.0 - e) / (1.0 + e)
-        ds = be * t * ch + al * sh
-        da = be * sh - al * t * ch
-        eis = eib / ds
-        eia = eib / da
-        ts = t * sh
-        ss00 = -eis * ab * ts * k2
-        ss01 = eis * ab * (be * sh - al * t * ch)
-        ss11 = eis * ch * k2
-        sa00 = eia * ab * ch * k2
-        sa01 = -eia * ab * (be * t * ch + al * sh)
-        sa11 = eia * ts * k2
-        d00, p01, d11 = 0.5 * (ss00 + sa00), 0.5 * (ss01 + sa01), 0.5 * (ss11 + sa11)
-        o00, m01, o11 = 0.5 * (ss00 - sa00), 0.5 * (ss01 - sa01), 0.5 * (sa11 - ss11)
-        dg[s, 0, 0] += d00
-        dg[s, 0, 1] -= p01
-        dg[s, 1, 1] += d11
-        dg[s + 1, 0, 0] += d00
-        dg[s + 1, 0, 1] += p01
-        dg[s + 1, 1, 1] += d11
-        up[s, 0, 0], up[s, 0, 1], up[s, 1, 0], up[s, 1, 1] = o00, m01, -m01, o11
-        # the clamped-clamped functions cancel the segment's poles
-        pf = ds * da
-        size = math.sqrt(_abs2(pf))
-        phase = phase * (pf / size)
-        log_abs += math.log(size) + 2.0 * shift
-    for i in range(n):
-        dg[i, 1, 0] = dg[i, 0, 1]
-    for j in range(nd):
-        i = nodes[r, j]
-        for p in range(2):
-            for q in range(2):
-                dg[i, p, q] += blocks[r, j, p, q]
-    if elastic:
-        dg[0, 1, 1] += support
-        dg[n - 1, 1, 1] += support
-    for end in range(2):
-        node = 0 if end == 0 else n - 1
-        for dof in range(2):
-            if dof == 1 and not clamped:
-                continue
-            for q in range(2):
-                dg[node, dof, q] = 0.0
-                dg[node, q, dof] = 0.0
-            dg[node, dof, dof] = 1.0
-            if node < n - 1:
-                up[node, dof, 0] = 0.0
-                up[node, dof, 1] = 0.0
-            if node > 0:
-                up[node - 1, 0, dof] = 0.0
-                up[node - 1, 1, dof] = 0.0
-    s00, s01, s10, s11 = dg[0, 0, 0], dg[0, 0, 1], dg[0, 1, 0], dg[0, 1, 1]
-    q00 = q01 = q10 = q11 = 0j
-    for i in range(n):
+        a00, a01, a11 = r00, r01, r11
+        v00 = v01 = v10 = v11 = 0j
+        if i < n_seg:  # segment i, between nodes i and i + 1
+            c = 0.5 * lengths[r, i]
+            zr, zi = al.real * c, al.imag * c
+            shift = abs(zi)
+            cz, sz = math.cos(zr), math.sin(zr)
+            g = math.exp(-2.0 * shift)
+            g1, g2 = (g, 1.0) if zi > 0 else (1.0, g)
+            e1 = complex(g1 * cz, g1 * sz)
+            e2 = complex(g2 * cz, -g2 * sz)
+            sh = (e1 - e2) * -0.5j
+            ch = (e1 + e2) * 0.5
+            e = cmath.exp(-2.0 * be * c)
+            t = (1.0 - e) / (1.0 + e)
+            ds = be * t * ch + al * sh
+            da = be * sh - al * t * ch
+            eis = eib / ds
+            eia = eib / da
+            ts = t * sh
+            ss00 = -eis * ab * ts * k2
+            ss01 = eis * ab * da
+            ss11 = eis * ch * k2
+            sa00 = eia * ab * ch * k2
+            sa01 = -eia * ab * ds
+            sa11 = eia * ts * k2
+            d00, p01, d11 = 0.5 * (ss00 + sa00), 0.5 * (ss01 + sa01), 0.5 * (ss11 + sa11)
+            m01 = 0.5 * (ss01 - sa01)
+            v00, v01, v10, v11 = 0.5 * (ss00 - sa00), m01, -m01, 0.5 * (sa11 - ss11)
+            a00, a01, a11 = a00 + d00, a01 - p01, a11 + d11
+            r00, r01, r11 = d00, p01, d11
+            # the clamped-clamped functions cancel the segment's poles
+            prod, log_abs = _rescaled(prod * (ds * da), log_abs + 2.0 * shift)
+        a10 = a01
+        for j in range(nd):
+            if nodes[r, j] == i:
+                a00 += blocks[r, j, 0, 0]
+                a01 += blocks[r, j, 0, 1]
+                a10 += blocks[r, j, 1, 0]
+                a11 += blocks[r, j, 1, 1]
+        end = i == 0 or i == n - 1
+        if end:
+            if elastic:
+                a11 += support
+            # w held (and theta if clamped): identity there, no coupling through it
+            a00, a01, a10 = 1.0 + 0j, 0j, 0j
+            v00 = v01 = 0j
+            if i > 0:
+                u00 = u10 = 0j
+            if clamped:
+                a11 = 1.0 + 0j
+                v10 = v11 = 0j
+                if i > 0:
+                    u01 = u11 = 0j
+        s00, s01, s10, s11 = a00, a01, a10, a11
         if i > 0:
-            u00, u01 = up[i - 1, 0, 0], up[i - 1, 0, 1]
-            u10, u11 = up[i - 1, 1, 0], up[i - 1, 1, 1]
             m00 = u00 * q00 + u10 * q10
             m01_ = u00 * q01 + u10 * q11
             m10 = u01 * q00 + u11 * q10
             m11 = u01 * q01 + u11 * q11
-            s00 = dg[i, 0, 0] - (m00 * u00 + m01_ * u10)
-            s01 = dg[i, 0, 1] - (m00 * u01 + m01_ * u11)
-            s10 = dg[i, 1, 0] - (m10 * u00 + m11 * u10)
-            s11 = dg[i, 1, 1] - (m10 * u01 + m11 * u11)
+            s00 = a00 - (m00 * u00 + m01_ * u10)
+            s01 = a01 - (m00 * u01 + m01_ * u11)
+            s10 = a10 - (m10 * u00 + m11 * u10)
+            s11 = a11 - (m10 * u01 + m11 * u11)
         det = s00 * s11 - s01 * s10
-        size = math.sqrt(_abs2(det))
-        if size == 0.0:
+        if det == 0.0:
             return 0j, -math.inf
-        phase = phase * (det / size)
-        log_abs += math.log(size)
+        prod, log_abs = _rescaled(prod * det, log_abs)
         rr = 1.0 / det
         q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
-    return phase, log_abs
+        u00, u01, u10, u11 = v00, v01, v10, v11
+    size = math.sqrt(_abs2(prod))
+    return prod / size, log_abs + math.log(size)
 
 
 @njit(cache=True)
 def _logdet_pass(lengths, omega, mu, tension, bending, mass, nodes, blocks, support,
                  phase_out, log_out):
-    n_seg = lengths.shape[1]
-    dg = np.empty((n_seg + 1, 2, 2), np.complex128)
-    up = np.empty((n_seg, 2, 2), np.complex128)
     for r in range(lengths.shape[0]):
         phase_out[r], log_out[r] = _logdet_row(lengths, r, omega[r], mu[r], tension, bending,
-                                               mass, nodes, blocks, support, dg, up)
+                                               mass, nodes, blocks, support)
 
 
 @njit(cache=True)
-def _log_f(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support, dg, up):
+def _log_f(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
     phase, log_abs = _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes,
-                                 blocks, support, dg, up)
+                                 blocks, support)
     return complex(log_abs, math.atan2(phase.imag, phase.real))
 
 
@@ -423,11 +420,8 @@ def _finite(z):
 @njit(cache=True)
 def _newton_pass(lengths, omega, mu0, scale, cap, tension, bending, mass, nodes, blocks,
                  support, rtol, max_iter, mu_out, ok_out, it_out):
-    n_seg = lengths.shape[1]
-    dg = np.empty((n_seg + 1, 2, 2), np.complex128)
-    up = np.empty((n_seg, 2, 2), np.complex128)
     for r in range(lengths.shape[0]):
-        args = (tension, bending, mass, nodes, blocks, support, dg, up)
+        args = (tension, bending, mass, nodes, blocks, support)
         mu = mu0[r]
         prev_mu = mu + 1e-7 * scale[r]  # a forward difference for the first step
         prev_log = _log_f(lengths, r, omega[r], prev_mu, *args)

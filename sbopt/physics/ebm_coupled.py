@@ -34,7 +34,7 @@ off the root.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -42,7 +42,8 @@ from sbopt.physics import batch as _batch
 from sbopt.physics.beam import (_coefficients, _half_quantities, stiffness_from_half,
                                 wavenumbers)
 
-__all__ = ["CoupledShapes", "coupled_shapes", "loop_amplitudes", "loop_power",
+__all__ = ["CoupledShapes", "coupled_shapes", "LoopEnvelope", "loop_envelope",
+           "loop_amplitudes", "loop_power", "PowerSum",
            "balance_loops",
            "NonConvergenceError"]
 
@@ -307,31 +308,117 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
     return CoupledShapes(sol, mu, steps)
 
 
-def loop_amplitudes(solution: _batch.BatchSolution):
-    """Relative loop amplitudes of a unit shape at Gauss points of each segment,
-    ``(B, F, S, G)``, and the Gauss weights times the segment lengths ``(B, 1, S, G)`` m (so
-    sums over (S, G) integrate dx). It depends on the field only, not on where the nodes are,
-    and on a bare span it is the antinode amplitude everywhere (the classical EBM).
+_COMPILED_BALANCE = True
+"""False: the loops' moments (:meth:`LoopEnvelope.moments`) and :func:`balance_loops` on whole
+arrays for every input (the reference, for tests)."""
+
+
+@dataclass(frozen=True)
+class LoopEnvelope:
+    """The loops' crest amplitudes of a unit shape, segment by segment: in segment s at xi m
+    from its centre, ``plus exp(-decay xi - shift) + minus exp(decay xi - shift)`` (m per m of
+    antinode scale). plus, minus, shift ``(B, F, S)``; decay ``(B, F)`` 1/m (Im alpha);
+    half_length ``(B, S)`` m. :meth:`arrays` gives it at Gauss points; :meth:`moments`
+    integrates its powers over the span, compiled."""
+
+    plus: np.ndarray
+    minus: np.ndarray
+    shift: np.ndarray
+    decay: np.ndarray
+    half_length: np.ndarray
+    _moments: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def arrays(self):
+        """``(envelope (B, F, S, G), weights (B, 1, S, G) m)`` at the Gauss points: weights
+        are the Gauss weights times the half lengths, so sums over (S, G) integrate dx."""
+        xg, wg = _GAUSS
+        c = self.half_length[:, None, :, None]
+        xi = c * xg
+        ai = self.decay[..., None, None]
+        sh = self.shift[..., None]
+        env = (self.plus[..., None] * np.exp(-ai * xi - sh)
+               + self.minus[..., None] * np.exp(ai * xi - sh))
+        return env, c * wg
+
+    def moments(self, exponents):
+        """``(moments (B, F, J) m^(p+1), largest envelope (B, F))``: the integrals over the
+        span of envelope^p for each p of exponents (:func:`sbopt.physics.balance_kernel.
+        loop_moments`, compiled; :meth:`arrays` summed is the reference). Kept: ask for every
+        exponent needed in the first call and later calls cost nothing."""
+        from sbopt.physics.balance_kernel import loop_moments
+
+        exponents = tuple(float(p) for p in exponents)
+        if not _COMPILED_BALANCE:
+            env, wts = self.arrays()
+            return (np.stack([np.sum(env**p * wts, axis=(2, 3)) for p in exponents], axis=-1)
+                    if exponents else np.empty(env.shape[:2] + (0,)), env.max(axis=(2, 3)))
+        todo = tuple(p for p in dict.fromkeys(exponents) if p not in self._moments)
+        if todo or "max" not in self._moments:
+            m, e_max = loop_moments(self.plus, self.minus, self.shift, self.decay,
+                                    self.half_length, _GAUSS, todo)
+            self._moments.update(zip(todo, np.moveaxis(m, -1, 0)), max=e_max)
+        shape = self._moments["max"].shape
+        out = np.stack([self._moments[p] for p in exponents], axis=-1) if exponents else \
+            np.empty(shape + (0,))
+        return out, self._moments["max"]
+
+
+def loop_envelope(solution: _batch.BatchSolution) -> LoopEnvelope:
+    """The loops' crest amplitudes of a unit shape (:class:`LoopEnvelope`). It depends on the
+    field only, not on where the nodes are, and on a bare span it is the antinode amplitude
+    everywhere (the classical EBM).
 
     The crest amplitude of the loop through xi is the envelope of the circular part,
     ``|a+| exp(-Im(alpha) xi) + |a-| exp(Im(alpha) xi)``; the boundary layers (a few cm at each
     node) do not form loops.
     """
-    xg, wg = _GAUSS
-    env, wts = [], []
+    plus, minus, shifts = [], [], []
+    shape = np.broadcast_shapes(np.shape(solution.alpha), (solution.lengths.shape[0], 1))
     for s in range(solution.lengths.shape[1]):
         length = solution.lengths[:, s, None]
-        c, shift, a_s, _, a_a, _ = _coefficients(length, solution.alpha, solution.beta,
+        _, shift, a_s, _, a_a, _ = _coefficients(length, solution.alpha, solution.beta,
                                                  solution.segment_dofs(s))
-        ap = np.abs(0.5 * (a_s - 1j * a_a))
-        am = np.abs(0.5 * (a_s + 1j * a_a))
-        xi = np.asarray(c)[..., None] * xg  # (B, 1 or F, G)
-        ai = np.imag(solution.alpha)[..., None]
-        e = (ap[..., None] * np.exp(-ai * xi - shift[..., None])
-             + am[..., None] * np.exp(ai * xi - shift[..., None]))
-        env.append(e)
-        wts.append(np.asarray(c)[..., None] * wg)
-    return np.stack(env, axis=2), np.stack(wts, axis=2)
+        plus.append(np.broadcast_to(np.abs(0.5 * (a_s - 1j * a_a)), shape))
+        minus.append(np.broadcast_to(np.abs(0.5 * (a_s + 1j * a_a)), shape))
+        shifts.append(np.broadcast_to(shift, shape))
+    return LoopEnvelope(np.stack(plus, axis=-1), np.stack(minus, axis=-1),
+                        np.stack(shifts, axis=-1),
+                        np.broadcast_to(np.imag(solution.alpha), shape),
+                        0.5 * np.asarray(solution.lengths, dtype=float))
+
+
+def loop_amplitudes(solution: _batch.BatchSolution):
+    """Relative loop amplitudes of a unit shape at Gauss points of each segment,
+    ``(B, F, S, G)``, and the Gauss weights times the segment lengths ``(B, 1, S, G)`` m (so
+    sums over (S, G) integrate dx): :meth:`LoopEnvelope.arrays` of :func:`loop_envelope`."""
+    return loop_envelope(solution).arrays()
+
+
+@dataclass(frozen=True)
+class PowerSum:
+    """A total power over the loops that is a sum of powers of the antinode scale y:
+    ``sum_j coefficients[..., j] y^exponents[j]`` (W), exact for y up to exact_to_m ``(B, F)``
+    m (beyond, where a loop passes a polynomial wind curve's zero and the curve is clipped, it
+    calls beyond(y, rows), the loops summed directly). Called like :func:`loop_power`'s
+    functions; :func:`balance_loops` solves sums of these compiled."""
+
+    coefficients: np.ndarray  # (B or 1, F, J)
+    exponents: tuple
+    exact_to_m: np.ndarray
+    beyond: object = None
+
+    def __call__(self, y):
+        """Total power (W) at y ``(B, F, K)`` m."""
+        out = 0.0
+        for j, p in enumerate(self.exponents):
+            out = out + self.coefficients[..., j, None] * y**p
+        past = y > self.exact_to_m[..., None]
+        if past.any():
+            out = np.array(np.broadcast_to(out, past.shape), copy=True)
+            rows = np.nonzero(past.any(axis=-1))
+            yr = np.broadcast_to(y, past.shape)[rows]
+            out[rows] = np.where(past[rows], self.beyond(yr, rows), out[rows])
+        return out
 
 
 def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=None,
@@ -339,17 +426,35 @@ def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=N
     """Total power (W) over the span's loops as a function of the antinode scale y.
 
     Returns ``total(y)`` for y ``(B, F, K)`` m: ``sum over loops of per_length(y * envelope)``
-    integrated with the weights. Shortcuts, exact: a power-law self-damping ``law`` is
-    ``P/L(y) * sum(env^l w)``; a polynomial wind ``curve`` uses the moments
-    ``sum(env^i w)`` wherever no loop passes the polynomial's zero (beyond it the curve is
-    clipped at 0 and the loops are summed directly).
+    integrated with the weights. envelope, weights: :func:`loop_amplitudes`'s arrays, or a
+    :class:`LoopEnvelope` (weights None: its moments are then integrated compiled, and the
+    Gauss-point arrays are made only if the loops must be summed directly). Shortcuts, exact, returned as a :class:`PowerSum`: a
+    power-law self-damping ``law`` is ``P/L(y) * sum(env^l w)``; a polynomial wind ``curve``
+    uses the moments ``sum(env^i w)`` wherever no loop passes the polynomial's zero (beyond it
+    the curve is clipped at 0 and the loops are summed directly).
     """
     f = np.asarray(frequency_hz, dtype=float)
-    fk = f[..., None]  # against y (B, F, K)
-    env, wts = envelope, weights
+    if isinstance(envelope, LoopEnvelope):
+        arrays = []
+
+        def moments(exponents):
+            return envelope.moments(exponents)
+
+        def env_wts():  # the Gauss-point arrays only where the loops are summed directly
+            if not arrays:
+                arrays.extend(envelope.arrays())
+            return arrays
+    else:
+        def moments(exponents):
+            return (np.stack([np.sum(envelope**p * weights, axis=(2, 3)) for p in exponents],
+                             axis=-1), envelope.max(axis=(2, 3)))
+
+        def env_wts():
+            return envelope, weights
 
     def direct(y, rows=None):
         """Loop sums at y ``(B, F, K)``; rows: only these (b, f) entries, y then ``(R, K)``."""
+        env, wts = env_wts()
         if rows is None:
             a = y[..., None, None, :] * env[..., None]
             fa = f.reshape(f.shape + (1, 1, 1))
@@ -362,8 +467,10 @@ def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=N
         return np.sum(per_length(a, fr[:, None, None, None]) * wr[..., None], axis=(1, 2))
 
     if law is not None:
-        e_l = np.sum(env**law.l * wts, axis=(2, 3))[..., None]
-        return lambda y: law.power_per_length_w_m(y, fk, tension_n) * e_l
+        e_l = moments((float(law.l),))[0][..., 0]
+        unit = law.power_per_length_w_m(1.0, f, tension_n)  # P/L at y = 1 m
+        return PowerSum((unit * e_l)[..., None], (float(law.l),),
+                        np.full(e_l.shape, np.inf))
     from sbopt.physics.wind_power import PolynomialCurve
 
     if isinstance(curve, PolynomialCurve):
@@ -371,26 +478,13 @@ def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=N
         roots = np.roots(coef[::-1])
         real = roots[np.abs(roots.imag) < 1e-12].real
         r_zero = float(real[real > 0].min()) if np.any(real > 0) else np.inf
-        moments = [np.sum(env**i * wts, axis=(2, 3))[..., None] for i in range(coef.size)]
-        e_max = env.max(axis=(2, 3))[..., None]
         factor = 1.0 / np.sqrt(1.0 + (curve.turbulence_intensity / 0.09) ** 2)
-        scale = fk**3 * diameter_m**4 * factor
-
-        def total(y):
-            r = y / diameter_m
-            out = coef[-1] * moments[-1]  # Horner in r over the loops' moments
-            for c, m in zip(coef[-2::-1], moments[-2::-1]):
-                out = out * r + c * m
-            out = scale * out
-            past = r * e_max > r_zero
-            if past.any():  # some loop is past the zero, where the curve is clipped: sum directly
-                out = np.array(out, copy=True)
-                rows = np.nonzero(past.any(axis=-1))
-                yr = np.broadcast_to(y, past.shape)[rows]
-                out[rows] = np.where(past[rows], direct(yr, rows), out[rows])
-            return out
-
-        return total
+        scale = f**3 * diameter_m**4 * factor
+        m_i, e_max = moments(tuple(float(i) for i in range(coef.size)))
+        terms = [scale * c * m_i[..., i] / diameter_m**i for i, c in enumerate(coef)]
+        return PowerSum(np.stack(np.broadcast_arrays(*terms), axis=-1),
+                        tuple(float(i) for i in range(coef.size)),
+                        r_zero * diameter_m / e_max, direct)
     return direct
 
 
@@ -404,10 +498,27 @@ def balance_loops(wind_total, loss_total, damper_coefficient, y_max_m, n_grid=40
     wind curve's range; where the wind still beats the losses there, y_max is returned. The
     largest sign change from + to - on a log grid, then Illinois steps in log y to rounding.
     No crossing gives 0, and so does an equilibrium below ``1e-6 y_max`` (nanometres: no
-    vibration worth the name).
+    vibration worth the name). When both powers are :class:`PowerSum` exact up to y_max (a
+    power-law self-damping, a polynomial wind curve short of its zero), each row is solved
+    compiled, the same steps (:func:`sbopt.physics.balance_kernel.balance_pass`); the array
+    iteration below is the reference.
     """
     cd = np.asarray(damper_coefficient, dtype=float)
     y_max_m = np.broadcast_to(np.asarray(y_max_m, dtype=float), cd.shape)
+    sums = (wind_total, loss_total)
+    if (_COMPILED_BALANCE and all(isinstance(s, PowerSum) for s in sums)
+            and np.all(y_max_m > 0) and np.all(np.isfinite(y_max_m))
+            and all(np.all(y_max_m <= s.exact_to_m) for s in sums)):
+        from sbopt.physics.balance_kernel import balance_pass
+
+        shape = cd.shape
+        coef = np.concatenate([np.broadcast_to(wind_total.coefficients, shape + (
+            len(wind_total.exponents),)), -np.broadcast_to(loss_total.coefficients, shape + (
+                len(loss_total.exponents),)), -cd[..., None]], axis=-1)
+        exponents = wind_total.exponents + loss_total.exponents + (2.0,)
+        y0 = balance_pass(coef.reshape(-1, len(exponents)), exponents, y_max_m.ravel(),
+                          n_grid, max_steps)
+        return y0.reshape(shape)
 
     def net(y):
         return wind_total(y) - loss_total(y) - cd[..., None] * y**2

@@ -173,7 +173,7 @@ class _Evaluator:
         """Energy balance per layout and frequency (see :mod:`sbopt.physics.ebm`): the exact
         coupled form (default) or the classical one-way form."""
         from sbopt.physics.self_damping import as_power_law
-        from sbopt.physics.wind_power import curve
+        from sbopt.physics.wind_power import PolynomialCurve, curve
 
         p, span = self.p, self.p.span
         c = span.conductor
@@ -188,7 +188,7 @@ class _Evaluator:
         blocks = np.broadcast_to(blocks, (b,) + blocks.shape[1:])  # (B, F, nd, 2, 2), a view
         if ex.coupling == "one-way":
             return self._ebm_one_way(f, omega, blocks, wind_curve, law, wanted)
-        from sbopt.physics.ebm_coupled import (balance_loops, coupled_shapes, loop_amplitudes,
+        from sbopt.physics.ebm_coupled import (balance_loops, coupled_shapes, loop_envelope,
                                                loop_power)
 
         d, t = c.diameter_m, span.tension_n
@@ -197,13 +197,16 @@ class _Evaluator:
                             exact_columns=exact_columns,
                             fields="damper_clamp_strain" in set(wanted))
         sol = cs.solution
-        env, wts = loop_amplitudes(sol)
+        envelope = loop_envelope(sol)
+        powers = (law.l,) + (tuple(range(len(wind_curve.coefficients)))
+                             if isinstance(wind_curve, PolynomialCurve) else ())
+        envelope.moments(powers)  # every power the balance integrates, in one pass
         cd = self._damper_power(omega, blocks, self._clamp_motion(sol.nodal))  # W / amp^2
 
-        wind = loop_power(lambda a, fa: wind_curve.power_w(a, fa, d), env, wts, f,
+        wind = loop_power(lambda a, fa: wind_curve.power_w(a, fa, d), envelope, None, f,
                           curve=wind_curve, diameter_m=d)
-        loss = loop_power(None, env, wts, f, law=law, tension_n=t)
-        top = wind_curve.valid_range[1] * d / env.max(axis=(2, 3))
+        loss = loop_power(None, envelope, None, f, law=law, tension_n=t)
+        top = wind_curve.valid_range[1] * d / envelope.moments(())[1]
         y0 = balance_loops(wind, loss, cd.sum(axis=-1), top, n_grid=BALANCE_GRID)
         wanted = set(wanted)
         out = {"curve_limit": (y0 >= top * (1.0 - 1e-9)).astype(float)}

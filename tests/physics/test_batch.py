@@ -75,6 +75,7 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
 
     monkeypatch.setattr(batch, "solve_grid", dense_grid)
     monkeypatch.setattr(ebm_coupled, "_ARRAY_NEWTON", True)
+    monkeypatch.setattr(ebm_coupled, "_COMPILED_BALANCE", False)
     monkeypatch.setattr(ebm_coupled, "_characteristic",
                         lambda *a, **k: char(*a, **{**k, "method": "dense"}))
     dense = evaluate_designs(p, designs)

@@ -1,0 +1,179 @@
+"""Compiled energy balance of the coupled EBM. :func:`balance_pass`: per (layout, frequency) row,
+the largest root of
+a sum of powers ``sum_j c_j y^p_j`` (W) in the antinode scale y, as
+:func:`sbopt.physics.ebm_coupled.balance_loops` finds it with whole arrays (the reference):
+the same log grid, the same bracket (the largest sign change from + to -), the same Illinois
+steps in log y, each row stopping at its own convergence. :func:`loop_moments`: the integrals
+over the span of the powers of the loops' crest amplitudes, by the Gauss points of
+:meth:`sbopt.physics.ebm_coupled.LoopEnvelope.arrays` (the reference). Compiled by numba
+(cached on disk).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["balance_pass", "loop_moments"]
+
+
+@njit(cache=True, inline="always")
+def _net(coef, r, exponents, integer, x, powers):
+    """sum_j coef[r, j] y^p_j at y = exp(x), integer exponents by products (powers: work)."""
+    y = math.exp(x)
+    powers[0] = 1.0
+    for i in range(1, powers.shape[0]):
+        powers[i] = powers[i - 1] * y
+    out = 0.0
+    for j in range(exponents.shape[0]):
+        if integer[j] >= 0:
+            out += coef[r, j] * powers[integer[j]]
+        else:
+            out += coef[r, j] * math.exp(exponents[j] * x)
+    return out
+
+
+@njit(cache=True)
+def _balance_pass(coef, exponents, integer, y_max, log_ratio, grid_power, max_steps, out):
+    n_rows, n_terms = coef.shape
+    n_grid = log_ratio.shape[0]
+    top_int = 0
+    for j in range(n_terms):
+        top_int = max(top_int, integer[j])
+    powers = np.empty(top_int + 1, np.float64)
+    h = np.empty(n_grid, np.float64)
+    scaled = np.empty(n_terms, np.float64)
+    for r in range(n_rows):
+        ym = y_max[r]
+        lym = math.log(ym)
+        for j in range(n_terms):
+            scaled[j] = coef[r, j] * ym ** exponents[j]
+        for k in range(n_grid):
+            s = 0.0
+            for j in range(n_terms):
+                s += scaled[j] * grid_power[j, k]
+            h[k] = s
+        if h[n_grid - 1] > 0.0:  # the wind still wins at the end of the curve's range
+            out[r] = ym
+            continue
+        last = -1
+        for k in range(n_grid - 2, -1, -1):
+            if h[k] > 0.0 and h[k + 1] <= 0.0:
+                last = k
+                break
+        if last < 0:
+            out[r] = 0.0
+            continue
+        lo, hi = lym + log_ratio[last], lym + log_ratio[last + 1]
+        hlo, hhi = h[last], h[last + 1]
+        side = 0
+        x = lo
+        for _ in range(max_steps):
+            x_old = x
+            den = hlo - hhi if hlo != hhi else 1.0
+            x = lo + (hi - lo) * hlo / den
+            if not math.isfinite(x):
+                x = 0.5 * (lo + hi)
+            x = min(max(x, lo), hi)
+            hx = _net(coef, r, exponents, integer, x, powers)
+            if hx > 0.0:
+                if side == 1:  # Illinois: halve the kept end's value when kept twice
+                    hhi *= 0.5
+                side = 1
+                lo, hlo = x, hx
+            else:
+                if side == -1:
+                    hlo *= 0.5
+                side = -1
+                hi, hhi = x, hx
+            if hi - lo <= 1e-14 or abs(x - x_old) <= 1e-15 or hx == 0.0:
+                break
+        out[r] = math.exp(x)
+
+
+def balance_pass(coefficients, exponents, y_max_m, n_grid, max_steps):
+    """Largest antinode scale y0 (m) where ``sum_j coefficients[r, j] y^exponents[j]`` (W)
+    changes sign from + to -, per row ``(R,)``, on the log grid ``y_max geomspace(1e-6, 1,
+    n_grid)`` and then by Illinois steps in log y to rounding; y_max where the sum is still
+    positive at y_max, 0 where it never changes sign. coefficients ``(R, J)`` W/m^p;
+    exponents ``(J,)``; y_max_m ``(R,)`` m."""
+    coef = np.ascontiguousarray(coefficients, dtype=np.float64)
+    p = np.ascontiguousarray(exponents, dtype=np.float64)
+    integer = np.where((p == np.round(p)) & (p >= 0) & (p <= 8), np.round(p), -1).astype(
+        np.int64)
+    ratio = np.geomspace(1e-6, 1.0, n_grid)
+    out = np.empty(coef.shape[0], np.float64)
+    _balance_pass(coef, p, integer, np.ascontiguousarray(y_max_m, dtype=np.float64),
+                  np.log(ratio), np.ascontiguousarray(ratio[None, :] ** p[:, None]),
+                  int(max_steps), out)
+    return out
+
+
+@njit(cache=True, inline="always")
+def _accumulate(e, w, exponents, integer, powers, out, b, f):
+    """Add w e^p for every exponent p to out[b, f, :]."""
+    for i in range(1, powers.shape[0]):
+        powers[i] = powers[i - 1] * e
+    le = math.log(e) if e > 0.0 else -math.inf
+    for j in range(exponents.shape[0]):
+        if integer[j] >= 0:
+            out[b, f, j] += w * powers[integer[j]]
+        else:
+            out[b, f, j] += w * math.exp(exponents[j] * le)
+
+
+@njit(cache=True)
+def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, exponents, integer, out,
+                  e_max):
+    n_b, n_f, n_s = plus.shape
+    n_j = exponents.shape[0]
+    n_g = xg.shape[0]
+    top_int = 0
+    for j in range(n_j):
+        top_int = max(top_int, integer[j])
+    powers = np.empty(top_int + 1, np.float64)
+    powers[0] = 1.0
+    for b in range(n_b):
+        for f in range(n_f):
+            for j in range(n_j):
+                out[b, f, j] = 0.0
+            largest = 0.0
+            ai = decay[b, f]
+            for s in range(n_s):
+                c = half_length[b, s]
+                ap, am, sh = plus[b, f, s], minus[b, f, s], shift[b, f, s]
+                # the rule is symmetric (point n_g - 1 - k is minus point k, same weight): the
+                # two exponentials at xi serve xi and -xi
+                for k in range(n_g // 2):
+                    xi = c * xg[k]
+                    g1, g2 = math.exp(-ai * xi - sh), math.exp(ai * xi - sh)
+                    w = c * wg[k]
+                    e = ap * g1 + am * g2
+                    largest = max(largest, e)
+                    _accumulate(e, w, exponents, integer, powers, out, b, f)
+                    e = ap * g2 + am * g1
+                    largest = max(largest, e)
+                    _accumulate(e, w, exponents, integer, powers, out, b, f)
+            e_max[b, f] = largest
+
+
+def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
+    """``(moments (B, F, J), largest envelope (B, F))``: the integrals over the segments of
+    the envelope ``plus exp(-decay xi - shift) + minus exp(decay xi - shift)`` raised to each
+    of exponents ``(J,)``, by the Gauss-Legendre rule gauss = (points, weights) on each
+    segment (an even number of points, symmetric), and its largest value at those points.
+    plus, minus, shift ``(B, F, S)``; decay ``(B, F)`` 1/m; half_length ``(B, S)`` m."""
+    if len(gauss[0]) % 2 or not np.allclose(gauss[0], -gauss[0][::-1], rtol=0, atol=1e-15):
+        raise ValueError("loop_moments needs a symmetric rule with an even number of points")
+    p = np.asarray(exponents, dtype=np.float64)
+    integer = np.where((p == np.round(p)) & (p >= 0) & (p <= 8), np.round(p), -1).astype(
+        np.int64)
+    b, f, n_s = np.shape(plus)
+    out = np.empty((b, f, p.size), np.float64)
+    e_max = np.empty((b, f), np.float64)
+    c64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    _loop_moments(c64(plus), c64(minus), c64(shift), c64(decay), c64(half_length),
+                  c64(gauss[0]), c64(gauss[1]), p, integer, out, e_max)
+    return out, e_max
