@@ -11,7 +11,7 @@ from sbopt.physics import ebm_coupled
 from sbopt.physics.balance_kernel import balance_pass
 from sbopt.physics.ebm_coupled import PowerSum, balance_loops, loop_envelope, loop_power
 from sbopt.physics.self_damping import thesis_power_law
-from sbopt.physics.span import damper_blocks, layout
+from sbopt.physics.span import damper_blocks
 from sbopt.physics.wind_power import CURVES, PolynomialCurve
 from tests.conftest import DRAKE
 from tests.physics.test_ebm_coupled import LONG_SPAN, TEST_SPAN, _shapes
