@@ -411,16 +411,21 @@ class GridSolution(BatchSolution):
         if exact and (columns is None or len(columns)):
             raise ValueError("the grid pass gives the amplitude's lower bound only: exact "
                              "amplitudes need batch.solve")
+        if self.fast_amplitude is None:
+            raise ValueError("this grid pass was run with amplitude=False")
         return self.fast_amplitude
 
 
 def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes, damper_blocks,
                omega, loss_factor, point_loads=(), support_stiffness=0.0, mass_shift=None,
-               nodal_load=None) -> GridSolution:
+               nodal_load=None, amplitude=True) -> GridSolution:
     """:func:`solve` for point and nodal loads (no distributed load), by the compiled
     per-point loop of :mod:`sbopt.physics.chain_kernel`: what a frequency grid needs (nodal
     solution, end curvatures, the amplitude's lower bound), several times faster than the
-    array code. point_loads: ``(node, amplitude_n)`` pairs with scalar amplitudes (N)."""
+    array code. point_loads: ``(node, amplitude_n)`` pairs with scalar amplitudes (N).
+    amplitude=False: no amplitude (asking the solution for one then raises), for a grid whose
+    quantities are slopes and curvatures only: the amplitude's search costs more than the
+    solve."""
     from sbopt.physics.chain_kernel import grid_pass
 
     positions_m = np.asarray(positions_m, dtype=float)
@@ -430,9 +435,9 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
     load = _grid_load(b, n, point_loads, nodal_load)
     lengths = np.diff(positions_m, axis=-1)
     nodal, curv, famp = grid_pass(lengths, alpha, beta, ei, damper_nodes, damper_blocks, load,
-                                  support_stiffness)
+                                  support_stiffness, amplitude)
     return GridSolution(nodal, None, alpha, beta, ei, lengths, np.zeros((1, 1)), None, curv,
-                        famp)
+                        famp if amplitude else None)
 
 
 def _grid_load(b, n, point_loads, nodal_load=None):

@@ -53,9 +53,10 @@ def _wavenumbers(t, ei, mw2):
 
 
 @njit(cache=True)
-def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, work):
+def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, work,
+           amplitude=True):
     """One layout b at one frequency f: fills work's x (the nodal solution) and returns the
-    end curvatures and the amplitude's lower bound."""
+    end curvatures and the amplitude's lower bound (NaN unless amplitude)."""
     cw, hw, hsh, dg, up, inv, y, rhs, x = work
     d00, p01, d11, o00, m01, o11, he = cw[0], cw[1], cw[2], cw[3], cw[4], cw[5], cw[6]
     hs, hc, ht, hds, hda = hw[0], hw[1], hw[2], hw[3], hw[4]
@@ -182,6 +183,8 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
           + d11[ls] * x[ls + 1, 1])
     c0 = -q0 / eib
     c1 = ql / eib
+    if not amplitude:  # its search costs more than the solve
+        return c0, c1, math.nan
     # the antinode amplitude's lower bound (segment_max_abs, exact=False)
     ar, ai = al.real, al.imag
     period = math.pi / ar
@@ -232,7 +235,8 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
 
 
 @njit(cache=True)
-def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, nodal, curv, famp):
+def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, nodal, curv,
+               famp):
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
@@ -245,7 +249,7 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, nodal, cu
         for f in range(n_f):
             fl = f if load.shape[1] > 1 else 0
             c0, c1, amp = _point(lengths, b, alpha[bw, f], beta[bw, f], ei[bw, f], nodes,
-                                 blocks, bb, f, load, bl, fl, support, work)
+                                 blocks, bb, f, load, bl, fl, support, work, amplitude)
             for i in range(n):
                 nodal[b, f, 2 * i] = x[i, 0]
                 nodal[b, f, 2 * i + 1] = x[i, 1]
@@ -255,7 +259,7 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, nodal, cu
 
 
 def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
-              support_stiffness):
+              support_stiffness, amplitude=True):
     """Nodal solution ``(B, F, 2N)`` (m, rad), end curvatures ``(B, F, 2)`` (1/m, w'' at x = 0
     and x = L) and the antinode amplitude's lower bound ``(B, F)`` (m) of a batch.
 
@@ -263,7 +267,8 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     :func:`sbopt.physics.batch.conductor_wavenumbers`, with a mass shift if any);
     damper_nodes ``(B, nd)``; damper_blocks ``(B or 1, F, nd, 2, 2)`` clamp stiffnesses;
     load ``(B or 1, F or 1, 2N)`` generalised nodal forces (N, N m; the held dofs' entries
-    are ignored); support_stiffness N m/rad (0, inf or k).
+    are ignored); support_stiffness N m/rad (0, inf or k). amplitude=False: no amplitude
+    bound (NaN), which costs more than the rest.
     """
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
@@ -282,7 +287,7 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     curv = np.empty((b, f, 2), np.complex128)
     famp = np.empty((b, f), np.float64)
     _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, float(support_stiffness),
-               nodal, curv, famp)
+               bool(amplitude), nodal, curv, famp)
     return nodal, curv, famp
 
 

@@ -297,13 +297,17 @@ class _Evaluator:
         k_support = span.support_rotational_stiffness_n_m_per_rad
         amp = None
         wanted = set(wanted)
+        if "clamp_strain" in wanted and _strain.needs_amplitude(self.method):
+            wanted.add("amplitude_over_diameter")
         # the compiled grid pass covers what a grid needs: slopes and the amplitude's bound
         grid_ok = dist is None and wanted <= GRID_PASS_QUANTITIES
+        amplitude = law.amplitude_dependent or "amplitude_over_diameter" in wanted
 
         def solve_at(z, exact_amplitude=True):
             if grid_ok and not exact_amplitude:
                 return _batch.solve_grid(c, span.tension_n, self.positions, self.damper_nodes,
-                                         blocks, omega, 2.0 * z, points, k_support)
+                                         blocks, omega, 2.0 * z, points, k_support,
+                                         amplitude=amplitude)
             return _batch.solve(c, span.tension_n, self.positions, self.damper_nodes, blocks,
                                 omega, 2.0 * z, points, dist, k_support)
 
@@ -321,8 +325,6 @@ class _Evaluator:
                                             span.tension_n, exact)
         else:
             sol = solve_at(zeta, not lower_bound_only)
-        if "clamp_strain" in wanted and _strain.needs_amplitude(self.method):
-            wanted.add("amplitude_over_diameter")
         out = {}
         if "amplitude_over_diameter" in wanted:
             if amp is None:

@@ -69,7 +69,7 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
     monkeypatch.setattr(batch, "solve", lambda *a, **k: solve(*a, **{**k, "method": "dense"}))
 
     def dense_grid(c, t, pos, nodes, blocks, omega, loss, point_loads=(), support_stiffness=0.0,
-                   mass_shift=None, nodal_load=None):
+                   mass_shift=None, nodal_load=None, amplitude=True):
         return solve(c, t, pos, nodes, blocks, omega, loss, point_loads, None, support_stiffness,
                      mass_shift, nodal_load, method="dense")
 
@@ -147,6 +147,12 @@ def test_grid_pass_equals_the_array_code():
                            rtol=1e-10, atol=0)
         with pytest.raises(ValueError, match="lower bound"):
             got.antinode_amplitude(True)
+        # without the amplitude's search: the same solution, and no amplitude to misread
+        bare = batch.solve_grid(*args, support, amplitude=False)
+        assert np.array_equal(bare.nodal, got.nodal)
+        assert np.array_equal(bare.support_curvatures_per_m, got.support_curvatures_per_m)
+        with pytest.raises(ValueError, match="amplitude=False"):
+            bare.antinode_amplitude(False)
 
 
 @settings(max_examples=30, deadline=None)
