@@ -543,6 +543,12 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
             has_prev = False
             if f > 0 and iterations[b, f - 1] > 0:  # and its last secant slope
                 x = x_out[b, f - 1]
+                if f > 2 and iterations[b, f - 2] > 0 and iterations[b, f - 3] > 0:
+                    # extrapolated through the last three (Lagrange, in omega)
+                    w0, w1, w2, w = omega[f - 3], omega[f - 2], omega[f - 1], omega[f]
+                    x = (x_out[b, f - 3] * (w - w1) * (w - w2) / ((w0 - w1) * (w0 - w2))
+                         + x_out[b, f - 2] * (w - w0) * (w - w2) / ((w1 - w0) * (w1 - w2))
+                         + x * (w - w0) * (w - w1) / ((w2 - w0) * (w2 - w1)))
                 slope, has_slope = last_slope, True
             else:
                 x = x0[bx, f]
