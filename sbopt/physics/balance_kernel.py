@@ -19,6 +19,14 @@ from numba import njit
 __all__ = ["balance_pass", "loop_moments"]
 
 
+def _exponents(exponents):
+    """The exponents as float64 and, for each, itself where it is a whole number 0-8 (taken by
+    products in the kernels) or -1 (taken by exp and log)."""
+    p = np.ascontiguousarray(exponents, dtype=np.float64)
+    whole = (p == np.round(p)) & (p >= 0) & (p <= 8)
+    return p, np.where(whole, np.round(p), -1).astype(np.int64)
+
+
 @njit(cache=True, inline="always")
 def _net(coef, r, exponents, integer, x, powers):
     """sum_j coef[r, j] y^p_j at y = exp(x), integer exponents by products (powers: work)."""
@@ -100,9 +108,7 @@ def balance_pass(coefficients, exponents, y_max_m, n_grid, max_steps):
     positive at y_max, 0 where it never changes sign. coefficients ``(R, J)`` W/m^p;
     exponents ``(J,)``; y_max_m ``(R,)`` m."""
     coef = np.ascontiguousarray(coefficients, dtype=np.float64)
-    p = np.ascontiguousarray(exponents, dtype=np.float64)
-    integer = np.where((p == np.round(p)) & (p >= 0) & (p <= 8), np.round(p), -1).astype(
-        np.int64)
+    p, integer = _exponents(exponents)
     ratio = np.geomspace(1e-6, 1.0, n_grid)
     out = np.empty(coef.shape[0], np.float64)
     _balance_pass(coef, p, integer, np.ascontiguousarray(y_max_m, dtype=np.float64),
@@ -167,9 +173,7 @@ def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
     plus, minus, shift ``(B, F, S)``; decay ``(B, F)`` 1/m; half_length ``(B, S)`` m."""
     if len(gauss[0]) % 2 or not np.allclose(gauss[0], -gauss[0][::-1], rtol=0, atol=1e-15):
         raise ValueError("loop_moments needs a symmetric rule with an even number of points")
-    p = np.asarray(exponents, dtype=np.float64)
-    integer = np.where((p == np.round(p)) & (p >= 0) & (p <= 8), np.round(p), -1).astype(
-        np.int64)
+    p, integer = _exponents(exponents)
     b, f, n_s = np.shape(plus)
     out = np.empty((b, f, p.size), np.float64)
     e_max = np.empty((b, f), np.float64)
