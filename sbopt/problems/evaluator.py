@@ -135,11 +135,12 @@ class _Evaluator:
     def blocks(self, omega):
         """``(B or 1, F, nd, 2, 2)`` damper clamp stiffnesses at omega ``(B or 1, F)``."""
         per_variant = np.stack([d.clamp_stiffness(omega, s) for d, s in self.variants], axis=-3)
-        b = self.variant.shape[0]
-        pv = np.broadcast_to(per_variant, (b,) + per_variant.shape[1:])
-        idx = np.broadcast_to(self.variant[:, None, :, None, None],
-                              (b, pv.shape[1], self.nd, 2, 2))
-        return np.take_along_axis(pv, idx, axis=2)
+        b, f = self.variant.shape[0], per_variant.shape[1]
+        cols = np.arange(f)[None, :, None]
+        variant = self.variant[:, None, :]
+        if per_variant.shape[0] == 1:  # one frequency grid for the batch
+            return per_variant[0][cols, variant]
+        return per_variant[np.arange(b)[:, None, None], cols, variant]
 
     def loads(self, f_hz):
         ex = self.p.excitation
