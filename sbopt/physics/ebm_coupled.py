@@ -245,30 +245,36 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
     spacing = (4.0 * ei * alpha**3 + 2.0 * t * alpha) * np.pi / length
     n0 = np.maximum(np.round(order), 1.0)
 
+    def take(a, rows):
+        """a ``(B, F, ...)`` at rows, flat ``(R, ...)``; every entry where rows is None."""
+        if rows is None:
+            return np.reshape(np.broadcast_to(a, shape + np.shape(a)[2:]),
+                              (shape[0] * shape[1],) + np.shape(a)[2:])
+        return a[rows]
+
     def start(n_mode, rows):
-        a_n = np.broadcast_to(n_mode * np.pi / length, shape)[rows]
-        mu0 = (ei * a_n**4 + t * a_n**2 - m * w[rows] ** 2).astype(complex)
+        a_n = take(np.broadcast_to(n_mode * np.pi / length, shape), rows)
+        mu0 = (ei * a_n**4 + t * a_n**2 - m * take(w, rows) ** 2).astype(complex)
         if nodes.shape[-1]:
-            xj = np.take_along_axis(pos[rows], nodes[rows], axis=-1)  # (R, nd) clamp positions
+            xj = np.take_along_axis(take(pos, rows), take(nodes, rows), axis=-1)  # (R, nd)
             v = np.stack([np.sin(a_n[:, None] * xj), a_n[:, None] * np.cos(a_n[:, None] * xj)],
                          axis=-1)
-            d_mu = np.einsum("rji,rjik,rjk->r", v, blocks[rows], v) / (
-                0.5 * np.broadcast_to(length, shape)[rows])
-            cap = 0.5 * spacing[rows]
+            d_mu = np.einsum("rji,rjik,rjk->r", v, take(blocks, rows), v) / (
+                0.5 * take(np.broadcast_to(length, shape), rows))
+            cap = 0.5 * take(spacing, rows)
             size = np.abs(d_mu)
             mu0 = mu0 + np.where(size > cap, d_mu * cap / np.maximum(size, 1e-300), d_mu)
         return mu0
 
     def run(mu0, rows):
-        sub = lambda a: a[rows][:, None]  # noqa: E731  (R, 1, ...) rows
+        sub = lambda a: take(a, rows)[:, None]  # noqa: E731  (R, 1, ...) rows
         mu, ok, it = _newton(conductor, tension_n, sub(pos), sub(nodes), sub(blocks), sub(w),
                              support_stiffness, mu0[:, None], sub(scale), sub(spacing), rtol,
                              max_iterations)
         mu, ok = mu[:, 0], ok[:, 0]
-        return mu, ok & (mu.imag >= -1e-9 * scale[rows]), it
+        return mu, ok & (mu.imag >= -1e-9 * take(scale, rows)), it
 
-    every = np.nonzero(np.ones(shape, dtype=bool))
-    mu1, ok1, it = run(start(n0, every), every)
+    mu1, ok1, it = run(start(n0, None), None)  # every entry
     steps = it
     best = np.where(ok1, mu1, complex(np.nan, np.nan)).reshape(shape)
     again = ~ok1.reshape(shape) | (np.abs(best.real) > 0.5 * spacing)
