@@ -16,6 +16,8 @@ import math
 import numpy as np
 from numba import njit
 
+from sbopt.physics.chain_kernel import _FAST
+
 __all__ = ["balance_pass", "loop_moments"]
 
 
@@ -27,7 +29,7 @@ def _exponents(exponents):
     return p, np.where(whole, np.round(p), -1).astype(np.int64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _net(coef, r, exponents, integer, x, powers):
     """sum_j coef[r, j] y^p_j at y = exp(x), integer exponents by products (powers: work)."""
     y = math.exp(x)
@@ -43,7 +45,7 @@ def _net(coef, r, exponents, integer, x, powers):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _balance_pass(coef, exponents, integer, y_max, log_ratio, grid_power, max_steps, out):
     n_rows, n_terms = coef.shape
     n_grid = log_ratio.shape[0]
@@ -117,7 +119,7 @@ def balance_pass(coefficients, exponents, y_max_m, n_grid, max_steps):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _accumulate(e, w, exponents, integer, powers, out, b, f):
     """Add w e^p for every exponent p to out[b, f, :]."""
     for i in range(1, powers.shape[0]):
@@ -130,7 +132,7 @@ def _accumulate(e, w, exponents, integer, powers, out, b, f):
             out[b, f, j] += w * math.exp(exponents[j] * le)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, exponents, integer, out,
                   e_max):
     n_b, n_f, n_s = plus.shape

@@ -25,16 +25,20 @@ import numpy as np
 from numba import njit
 
 _LN2 = math.log(2.0)
+_FAST = {"contract", "arcp"}
+"""numba's fastmath flags: fused multiply-adds and division by a reciprocal only (a last-bit
+change; no assumption about NaN, infinity or the sign of zero, which the branch cuts of the
+complex square roots and the convergence tests rely on)."""
 
 __all__ = ["grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _work(n_seg):
     n = n_seg + 1
     c = np.empty((7, n_seg), np.complex128)  # d00, p01, d11, o00, m01, o11, exp(-2 beta c)
@@ -45,14 +49,14 @@ def _work(n_seg):
             np.empty((n, 2), np.complex128), np.empty((n, 2), np.complex128))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _wavenumbers(t, ei, mw2):
     """alpha, beta (1/m) of ``EI w^(4) - T w" - mw2 w = 0`` (as beam.wavenumbers)."""
     alpha2 = 2.0 * mw2 / (t + cmath.sqrt(t * t + 4.0 * ei * mw2))
     return cmath.sqrt(alpha2), cmath.sqrt(alpha2 + t / ei)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, work,
            amplitude=True):
     """One layout b at one frequency f: fills work's x (the nodal solution) and returns the
@@ -234,7 +238,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
     return c0, c1, math.sqrt(best)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, nodal, curv,
                famp):
     n_b, n_seg = lengths.shape
@@ -291,7 +295,7 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     return nodal, curv, famp
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _rescaled(z, log_scale):
     """z brought back to magnitude ~1 by a power of 2 when it leaves [1e-100, 1e100], its log
     added to log_scale: (z, log_scale) with the same z exp(log_scale)."""
@@ -302,7 +306,7 @@ def _rescaled(z, log_scale):
     return z * math.ldexp(1.0, -e), log_scale + e * _LN2
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
     """The characteristic function ``(phase, log|.|)`` of row r at the mass shift mu_r.
 
@@ -402,7 +406,7 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
     return prod / size, log_abs + math.log(size)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _logdet_pass(lengths, omega, mu, tension, bending, mass, nodes, blocks, support,
                  phase_out, log_out):
     for r in range(lengths.shape[0]):
@@ -410,19 +414,19 @@ def _logdet_pass(lengths, omega, mu, tension, bending, mass, nodes, blocks, supp
                                                mass, nodes, blocks, support)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _log_f(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
     phase, log_abs = _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes,
                                  blocks, support)
     return complex(log_abs, math.atan2(phase.imag, phase.real))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _finite(z):
     return math.isfinite(z.real) and math.isfinite(z.imag)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _newton_pass(lengths, omega, mu0, scale, cap, tension, bending, mass, nodes, blocks,
                  support, rtol, max_iter, mu_out, ok_out, it_out):
     for r in range(lengths.shape[0]):
@@ -475,7 +479,7 @@ def logdet_pass(lengths_m, omega, mass_shift, tension_n, bending_stiffness_n_m2,
     return phase, log_abs
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, out):
     n, k = xi.shape
     nder = out.shape[0]
@@ -520,7 +524,7 @@ def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_deriva
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, diameter, x0,
                       nodes, blocks, load, support, tol, max_iter, nodal, curv, famp, alpha_out,
                       beta_out, ei_out, x_out, iterations):

@@ -32,7 +32,7 @@ def test_loop_moments_equal_the_gauss_sums(span):
     for j, p in enumerate(exponents):
         ref = np.sum(env**p * wts, axis=(2, 3))
         assert np.allclose(fast[..., j], ref, rtol=1e-13, atol=0), p
-    assert np.array_equal(e_max, env.max(axis=(2, 3)))
+    assert np.allclose(e_max, env.max(axis=(2, 3)), rtol=1e-14, atol=0)
     # kept: asking again (in another order) gives the same numbers without a new pass
     again, _ = envelope.moments((LAW.l, 2.0))
     assert np.array_equal(again, fast[..., [4, 2]])
