@@ -1,12 +1,16 @@
-"""Compiled energy balance of the coupled EBM. :func:`balance_pass`: per (layout, frequency) row,
-the largest root of
-a sum of powers ``sum_j c_j y^p_j`` (W) in the antinode scale y, as
-:func:`sbopt.physics.ebm_coupled.balance_loops` finds it with whole arrays (the reference):
-the same log grid, the same bracket (the largest sign change from + to -), the same Illinois
-steps in log y, each row stopping at its own convergence. :func:`loop_moments`: the integrals
-over the span of the powers of the loops' crest amplitudes, by the Gauss points of
-:meth:`sbopt.physics.ebm_coupled.LoopEnvelope.arrays` (the reference). Compiled by numba
-(cached on disk).
+"""Compiled energy balance of the coupled EBM, two passes:
+
+- :func:`balance_pass`: per (layout, frequency) row, the largest root of a sum of powers
+  ``sum_j c_j y^p_j`` (W) in the antinode scale y, as
+  :func:`sbopt.physics.ebm_coupled.balance_loops` finds it with whole arrays (the reference):
+  the same log grid, the same bracket (the largest sign change from + to -), the same Illinois
+  steps in log y, each row stopping at its own convergence.
+- :func:`loop_moments`: the integrals over the span of the powers of the loops' crest
+  amplitudes, by the Gauss points of :meth:`sbopt.physics.ebm_coupled.LoopEnvelope.arrays`
+  (the reference).
+
+Compiled by numba (cached on disk); tests/physics/test_balance_kernel.py holds both to their
+references.
 """
 
 from __future__ import annotations
