@@ -402,6 +402,8 @@ class GridSolution(BatchSolution):
 
     end_curvature: np.ndarray | None = None
     fast_amplitude: np.ndarray | None = None
+    crest: np.ndarray | None = None  # (B, F, S, 2) the loops' |C+|, |C-| (scaled), if asked
+    crest_shift: np.ndarray | None = None  # (B, F, S) their scaling shift
 
     @property
     def support_curvatures_per_m(self):
@@ -418,14 +420,15 @@ class GridSolution(BatchSolution):
 
 def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes, damper_blocks,
                omega, loss_factor, point_loads=(), support_stiffness=0.0, mass_shift=None,
-               nodal_load=None, amplitude=True) -> GridSolution:
+               nodal_load=None, amplitude=True, envelope=False) -> GridSolution:
     """:func:`solve` for point and nodal loads (no distributed load), by the compiled
     per-point loop of :mod:`sbopt.physics.chain_kernel`: what a frequency grid needs (nodal
     solution, end curvatures, the amplitude's lower bound), several times faster than the
     array code. point_loads: ``(node, amplitude_n)`` pairs with scalar amplitudes (N).
     amplitude=False: no amplitude (asking the solution for one then raises), for a grid whose
     quantities are slopes and curvatures only: the amplitude's search costs more than the
-    solve."""
+    solve. envelope=True: also the loops' envelope per segment (``crest``, ``crest_shift``,
+    for :func:`sbopt.physics.ebm_coupled.loop_envelope`)."""
     from sbopt.physics.chain_kernel import grid_pass
 
     positions_m = np.asarray(positions_m, dtype=float)
@@ -434,10 +437,12 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
                                             mass_shift)
     load = _grid_load(b, n, point_loads, nodal_load)
     lengths = np.diff(positions_m, axis=-1)
-    nodal, curv, famp = grid_pass(lengths, alpha, beta, ei, damper_nodes, damper_blocks, load,
-                                  support_stiffness, amplitude)
+    out = grid_pass(lengths, alpha, beta, ei, damper_nodes, damper_blocks, load,
+                    support_stiffness, amplitude, envelope)
+    nodal, curv, famp = out[:3]
+    crest, crest_shift = out[3:] if envelope else (None, None)
     return GridSolution(nodal, None, alpha, beta, ei, lengths, np.zeros((1, 1)), None, curv,
-                        famp if amplitude else None)
+                        famp if amplitude else None, crest, crest_shift)
 
 
 def _grid_load(b, n, point_loads, nodal_load=None):

@@ -46,7 +46,8 @@ def _work(n_seg):
     hsh = np.empty(n_seg, np.float64)  # the circular part's scaling shift
     return (c, h, hsh, np.empty((n, 2, 2), np.complex128), np.empty((n_seg, 2, 2), np.complex128),
             np.empty((n, 2, 2), np.complex128), np.empty((n, 2), np.complex128),
-            np.empty((n, 2), np.complex128), np.empty((n, 2), np.complex128))
+            np.empty((n, 2), np.complex128), np.empty((n, 2), np.complex128),
+            np.empty((n_seg, 2), np.float64))  # the circular part's |C+|, |C-| (scaled)
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -61,7 +62,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
            amplitude=True):
     """One layout b at one frequency f: fills work's x (the nodal solution) and returns the
     end curvatures and the amplitude's lower bound (NaN unless amplitude)."""
-    cw, hw, hsh, dg, up, inv, y, rhs, x = work
+    cw, hw, hsh, dg, up, inv, y, rhs, x, crest = work
     d00, p01, d11, o00, m01, o11, he = cw[0], cw[1], cw[2], cw[3], cw[4], cw[5], cw[6]
     hs, hc, ht, hds, hda = hw[0], hw[1], hw[2], hw[3], hw[4]
     n_seg = lengths.shape[1]
@@ -209,6 +210,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         xi0 = math.atan2(rel.imag, rel.real) / (2.0 * ar)  # the touching points
         best = max(best, _abs2(w1), _abs2(w2))
         acp, acm = math.sqrt(_abs2(cp)), math.sqrt(_abs2(cm))
+        crest[s, 0], crest[s, 1] = acp, acm
         unit_p = cp / acp if acp > 0.0 else 1.0 + 0j  # exp(i arg cp)
         bp, bm = b_s + b_a, b_s - b_a
         e2 = he[s]
@@ -240,7 +242,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
 
 @njit(cache=True, fastmath=_FAST)
 def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, nodal, curv,
-               famp):
+               famp, crest_out, shift_out):
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
@@ -260,10 +262,15 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
             curv[b, f, 0] = c0
             curv[b, f, 1] = c1
             famp[b, f] = amp
+            if crest_out.shape[0]:  # the loops' envelope (only with the amplitude)
+                for s in range(n_seg):
+                    crest_out[b, f, s, 0] = work[9][s, 0]
+                    crest_out[b, f, s, 1] = work[9][s, 1]
+                    shift_out[b, f, s] = work[2][s]
 
 
 def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
-              support_stiffness, amplitude=True):
+              support_stiffness, amplitude=True, envelope=False):
     """Nodal solution ``(B, F, 2N)`` (m, rad), end curvatures ``(B, F, 2)`` (1/m, w'' at x = 0
     and x = L) and the antinode amplitude's lower bound ``(B, F)`` (m) of a batch.
 
@@ -272,7 +279,9 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     damper_nodes ``(B, nd)``; damper_blocks ``(B or 1, F, nd, 2, 2)`` clamp stiffnesses;
     load ``(B or 1, F or 1, 2N)`` generalised nodal forces (N, N m; the held dofs' entries
     are ignored); support_stiffness N m/rad (0, inf or k). amplitude=False: no amplitude
-    bound (NaN), which costs more than the rest.
+    bound (NaN), which costs more than the rest. envelope=True (with the amplitude): also the
+    loops' envelope of every segment, ``|C+|, |C-|`` ``(B, F, S, 2)`` and the shift
+    ``(B, F, S)`` of :class:`sbopt.physics.ebm_coupled.LoopEnvelope` (else empty arrays).
     """
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
@@ -290,8 +299,14 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     nodal = np.empty((b, f, 2 * (n_seg + 1)), np.complex128)
     curv = np.empty((b, f, 2), np.complex128)
     famp = np.empty((b, f), np.float64)
+    if envelope and not amplitude:
+        raise ValueError("the grid pass gives the loops' envelope only with the amplitude")
+    crest = np.empty((b, f, n_seg, 2) if envelope else (0, 0, 0, 2), np.float64)
+    shift = np.empty((b, f, n_seg) if envelope else (0, 0, 0), np.float64)
     _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, float(support_stiffness),
-               bool(amplitude), nodal, curv, famp)
+               bool(amplitude), nodal, curv, famp, crest, shift)
+    if envelope:
+        return nodal, curv, famp, crest, shift
     return nodal, curv, famp
 
 

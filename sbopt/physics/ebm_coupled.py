@@ -35,6 +35,7 @@ off the root.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
@@ -300,7 +301,8 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
     # the null vector by one step of inverse iteration just off the root (exactly on it, as on
     # a bare span, K is singular); the contamination is ~1e-12 of the mode spacing
     lower_bound = not exact or (exact_columns is not None and len(exact_columns) == 0)
-    solver = _batch.solve_grid if not fields and lower_bound else _batch.solve
+    grid = not fields and lower_bound
+    solver = partial(_batch.solve_grid, envelope=True) if grid else _batch.solve
     sol = solver(conductor, tension_n, positions_m, damper_nodes, damper_blocks, omega,
                  0.0, support_stiffness=support_stiffness, mass_shift=mu + 1e-12 * scale,
                  nodal_load=_probe(2 * n, held, shape))
@@ -308,7 +310,8 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
     if isinstance(sol, _batch.GridSolution):  # everything it carries scales with the shape
         sol = replace(sol, nodal=sol.nodal / amax[..., None],
                       end_curvature=sol.end_curvature / amax[..., None],
-                      fast_amplitude=sol.fast_amplitude / amax)
+                      fast_amplitude=sol.fast_amplitude / amax,
+                      crest=sol.crest / amax[..., None, None])
     else:
         sol = replace(sol, nodal=sol.nodal / amax[..., None])
     return CoupledShapes(sol, mu, steps)
@@ -378,6 +381,11 @@ def loop_envelope(solution: _batch.BatchSolution) -> LoopEnvelope:
     ``|a+| exp(-Im(alpha) xi) + |a-| exp(Im(alpha) xi)``; the boundary layers (a few cm at each
     node) do not form loops.
     """
+    half_length = 0.5 * np.asarray(solution.lengths, dtype=float)
+    decay = np.imag(solution.alpha)
+    if getattr(solution, "crest", None) is not None:  # the grid pass gave it
+        return LoopEnvelope(solution.crest[..., 0], solution.crest[..., 1], solution.crest_shift,
+                            np.broadcast_to(decay, solution.crest.shape[:2]), half_length)
     plus, minus, shifts = [], [], []
     shape = np.broadcast_shapes(np.shape(solution.alpha), (solution.lengths.shape[0], 1))
     for s in range(solution.lengths.shape[1]):
@@ -388,9 +396,7 @@ def loop_envelope(solution: _batch.BatchSolution) -> LoopEnvelope:
         minus.append(np.broadcast_to(np.abs(0.5 * (a_s + 1j * a_a)), shape))
         shifts.append(np.broadcast_to(shift, shape))
     return LoopEnvelope(np.stack(plus, axis=-1), np.stack(minus, axis=-1),
-                        np.stack(shifts, axis=-1),
-                        np.broadcast_to(np.imag(solution.alpha), shape),
-                        0.5 * np.asarray(solution.lengths, dtype=float))
+                        np.stack(shifts, axis=-1), np.broadcast_to(decay, shape), half_length)
 
 
 def loop_amplitudes(solution: _batch.BatchSolution):

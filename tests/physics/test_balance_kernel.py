@@ -11,7 +11,8 @@ from sbopt.physics import ebm_coupled
 from sbopt.physics.balance_kernel import balance_pass
 from sbopt.physics.ebm_coupled import PowerSum, balance_loops, loop_envelope, loop_power
 from sbopt.physics.self_damping import thesis_power_law
-from sbopt.physics.span import damper_blocks
+from sbopt.physics.ebm_coupled import coupled_shapes
+from sbopt.physics.span import damper_blocks, layout
 from sbopt.physics.wind_power import CURVES, PolynomialCurve
 from tests.conftest import DRAKE
 from tests.physics.test_ebm_coupled import LONG_SPAN, TEST_SPAN, _shapes
@@ -134,3 +135,24 @@ def test_balance_takes_the_largest_crossing():
                         np.zeros((1, 1)), np.full((1, 1), 1e-2), n_grid=40)
     assert fast[0] == pytest.approx(c, rel=1e-13)
     assert ref[0, 0] == pytest.approx(c, rel=1e-13)
+
+
+def test_grid_pass_envelope_equals_the_array_coefficients():
+    """The loops' envelope the compiled grid pass gives with the coupled shapes (|C+|, |C-|
+    and the shift of every segment) equals the one from the segments' field coefficients."""
+    from dataclasses import replace
+
+    f = np.linspace(6.0, 45.0, 31)
+    lay = layout(LONG_SPAN)
+    w = 2 * np.pi * f[None, :]
+    cs = coupled_shapes(LONG_SPAN.conductor, LONG_SPAN.tension_n, lay.positions_m[None, :],
+                        np.asarray(lay.damper_nodes)[None, :], damper_blocks(LONG_SPAN, w), w,
+                        LONG_SPAN.support_rotational_stiffness_n_m_per_rad, exact=False,
+                        fields=False)
+    sol = cs.solution
+    assert sol.crest is not None
+    fast = loop_envelope(sol)
+    ref = loop_envelope(replace(sol, crest=None, crest_shift=None))
+    for name in ("plus", "minus", "shift", "decay", "half_length"):
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-14 * np.abs(b).max()), name

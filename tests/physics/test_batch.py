@@ -69,7 +69,7 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
     monkeypatch.setattr(batch, "solve", lambda *a, **k: solve(*a, **{**k, "method": "dense"}))
 
     def dense_grid(c, t, pos, nodes, blocks, omega, loss, point_loads=(), support_stiffness=0.0,
-                   mass_shift=None, nodal_load=None, amplitude=True):
+                   mass_shift=None, nodal_load=None, amplitude=True, envelope=False):
         return solve(c, t, pos, nodes, blocks, omega, loss, point_loads, None, support_stiffness,
                      mass_shift, nodal_load, method="dense")
 
