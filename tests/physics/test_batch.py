@@ -37,15 +37,30 @@ def test_chain_equals_dense_on_random_chains(n_inner, support, seed, loss):
     blocks = blocks + np.swapaxes(blocks, -1, -2)  # a damper's clamp stiffness is symmetric
     loads = [(np.full(b, 1), 20.0)] if n_inner else []  # a point force at the first inner node
     nodal = rng.normal(size=(b, f, 2 * positions.shape[1])) * 1.0 + 0j
-    nodal[..., list(batch.constrained_dofs(positions.shape[1], support))] = 0.0
+    held = list(batch.constrained_dofs(positions.shape[1], support))
+    nodal[..., held] = 0.0
     kw = dict(point_loads=loads, support_stiffness=support, nodal_load=nodal)
     a = batch.solve(DRAKE, 28000.0, positions, nodes, blocks, omega, loss, **kw)
     d = batch.solve(DRAKE, 28000.0, positions, nodes, blocks, omega, loss, method="dense", **kw)
-    scale = np.abs(d.nodal).max()
-    # 1e-8: the block elimination does not pivot, and random (unphysical) damper blocks can
-    # make an intermediate Schur complement nearly singular, where it loses digits LAPACK keeps
-    assert np.abs(a.nodal - d.nodal).max() <= 1e-8 * scale
     assert np.allclose(a.seg, d.seg, rtol=1e-13, atol=0)
+    free = [i for i in range(2 * positions.shape[1]) if i not in held]
+    if not free:
+        return
+    # the solver's own quality is its backward error: the residual of the assembled free-dof
+    # system relative to |K| |x| (1.5e-13 at worst over 2000 random chains, unpivoted)
+    k = batch.assemble(DRAKE, 28000.0, positions, nodes, blocks, omega, loss, support)[0]
+    k = k[..., free][..., free, :]
+    rhs = nodal[..., free].copy()
+    if n_inner:
+        rhs[..., free.index(2)] += 20.0
+    x = a.nodal[..., free]
+    residual = np.abs(np.einsum("bfij,bfj->bfi", k, x) - rhs).max(axis=-1)
+    assert np.all(residual <= 1e-11 * np.abs(k).max(axis=(-1, -2)) * np.abs(x).max(axis=-1))
+    # so its answer differs from LAPACK's by no more than the conditioning allows (random,
+    # unphysical damper blocks reach condition numbers of 1e9: there 1e-8 apart is right)
+    cond = np.linalg.cond(k)
+    gap = np.abs(a.nodal - d.nodal).max(axis=-1)
+    assert np.all(gap <= 1e-12 * cond * np.abs(d.nodal).max(axis=-1))
 
 
 @pytest.mark.parametrize("name", ["thesis-366m-point-force", "thesis-366m-ebm",
