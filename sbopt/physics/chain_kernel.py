@@ -57,6 +57,41 @@ def _wavenumbers(t, ei, mw2):
     return cmath.sqrt(alpha2), cmath.sqrt(alpha2 + t / ei)
 
 
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _segment(al, be, ab, k2, eib, c):
+    """One segment of half length c (m): its exact dynamic stiffness as the six distinct
+    entries (:func:`sbopt.physics.beam.stiffness_from_half`, ``distinct=True``) d00, p01, d11,
+    o00, m01, o11, and its half quantities sin, cos (scaled by exp(-shift)), tanh(beta c),
+    1/ds, 1/da, exp(-2 beta c), shift and the clamped-clamped product ds da."""
+    zr, zi = al.real * c, al.imag * c
+    shift = abs(zi)
+    # exp(+-i z - shift): one sincos and one real exponential (the other is 1)
+    cz, sz = math.cos(zr), math.sin(zr)
+    g = math.exp(-2.0 * shift)
+    g1, g2 = (g, 1.0) if zi > 0 else (1.0, g)  # |exp(i z)|, |exp(-i z)| scaled
+    e1 = complex(g1 * cz, g1 * sz)
+    e2 = complex(g2 * cz, -g2 * sz)
+    sh = (e1 - e2) * -0.5j
+    ch = (e1 + e2) * 0.5
+    e = cmath.exp(-2.0 * be * c)
+    t = (1.0 - e) / (1.0 + e)
+    ds = be * t * ch + al * sh
+    da = be * sh - al * t * ch
+    ids, ida = 1.0 / ds, 1.0 / da
+    eis = eib * ids
+    eia = eib * ida
+    ts = t * sh
+    ss00 = -eis * ab * ts * k2
+    ss01 = eis * ab * da
+    ss11 = eis * ch * k2
+    sa00 = eia * ab * ch * k2
+    sa01 = -eia * ab * ds
+    sa11 = eia * ts * k2
+    return (0.5 * (ss00 + sa00), 0.5 * (ss01 + sa01), 0.5 * (ss11 + sa11),
+            0.5 * (ss00 - sa00), 0.5 * (ss01 - sa01), 0.5 * (sa11 - ss11),
+            sh, ch, t, ids, ida, e, shift, ds * da)
+
+
 @njit(cache=True, fastmath=_FAST)
 def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, work,
            amplitude=True):
@@ -73,39 +108,8 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
     ab = al * be
     k2 = al * al + be * be
     for s in range(n_seg):
-        c = 0.5 * lengths[b, s]
-        zr, zi = al.real * c, al.imag * c
-        shift = abs(zi)
-        # exp(+-i z - shift): one sincos and one real exponential (the other is 1)
-        cz, sz = math.cos(zr), math.sin(zr)
-        g = math.exp(-2.0 * shift)
-        g1, g2 = (g, 1.0) if zi > 0 else (1.0, g)  # |exp(i z)|, |exp(-i z)| scaled
-        e1 = complex(g1 * cz, g1 * sz)
-        e2 = complex(g2 * cz, -g2 * sz)
-        sh = (e1 - e2) * -0.5j
-        ch = (e1 + e2) * 0.5
-        e = cmath.exp(-2.0 * be * c)
-        t = (1.0 - e) / (1.0 + e)
-        ds = be * t * ch + al * sh
-        da = be * sh - al * t * ch
-        ids, ida = 1.0 / ds, 1.0 / da
-        eis = eib * ids
-        eia = eib * ida
-        ts = t * sh
-        ss00 = -eis * ab * ts * k2
-        ss01 = eis * ab * (be * sh - al * t * ch)
-        ss11 = eis * ch * k2
-        sa00 = eia * ab * ch * k2
-        sa01 = -eia * ab * (be * t * ch + al * sh)
-        sa11 = eia * ts * k2
-        d00[s] = 0.5 * (ss00 + sa00)
-        p01[s] = 0.5 * (ss01 + sa01)
-        d11[s] = 0.5 * (ss11 + sa11)
-        o00[s] = 0.5 * (ss00 - sa00)
-        m01[s] = 0.5 * (ss01 - sa01)
-        o11[s] = 0.5 * (sa11 - ss11)
-        hs[s], hc[s], ht[s], hds[s], hda[s], hsh[s] = sh, ch, t, ids, ida, shift
-        he[s] = e
+        (d00[s], p01[s], d11[s], o00[s], m01[s], o11[s], hs[s], hc[s], ht[s], hds[s], hda[s],
+         he[s], hsh[s], _) = _segment(al, be, ab, k2, eib, 0.5 * lengths[b, s])
     # node blocks
     for i in range(n):
         dg[i, 0, 0] = 0.0
@@ -325,10 +329,10 @@ def _rescaled(z, log_scale):
 def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
     """The characteristic function ``(phase, log|.|)`` of row r at the mass shift mu_r.
 
-    The same segment stiffnesses and block elimination as :func:`_point`, streamed: each node's
-    block is assembled, constrained and eliminated as soon as its segments are known, in local
-    variables (no work arrays, which cost the Newton pass, the coupled EBM's largest cost, a
-    third of its time). Held to the array reference by tests/physics/test_batch.py."""
+    The same segments (:func:`_segment`) and block elimination as :func:`_point`, streamed:
+    each node's block is assembled, constrained and eliminated as soon as its segments are
+    known, in local variables (work arrays cost this, the coupled EBM's largest cost, 15 %).
+    Held to the array reference by tests/physics/test_batch.py."""
     n_seg = lengths.shape[1]
     n = n_seg + 1
     nd = nodes.shape[1]
@@ -349,36 +353,13 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
         a00, a01, a11 = r00, r01, r11
         v00 = v01 = v10 = v11 = 0j
         if i < n_seg:  # segment i, between nodes i and i + 1
-            c = 0.5 * lengths[r, i]
-            zr, zi = al.real * c, al.imag * c
-            shift = abs(zi)
-            cz, sz = math.cos(zr), math.sin(zr)
-            g = math.exp(-2.0 * shift)
-            g1, g2 = (g, 1.0) if zi > 0 else (1.0, g)
-            e1 = complex(g1 * cz, g1 * sz)
-            e2 = complex(g2 * cz, -g2 * sz)
-            sh = (e1 - e2) * -0.5j
-            ch = (e1 + e2) * 0.5
-            e = cmath.exp(-2.0 * be * c)
-            t = (1.0 - e) / (1.0 + e)
-            ds = be * t * ch + al * sh
-            da = be * sh - al * t * ch
-            eis = eib / ds
-            eia = eib / da
-            ts = t * sh
-            ss00 = -eis * ab * ts * k2
-            ss01 = eis * ab * da
-            ss11 = eis * ch * k2
-            sa00 = eia * ab * ch * k2
-            sa01 = -eia * ab * ds
-            sa11 = eia * ts * k2
-            d00, p01, d11 = 0.5 * (ss00 + sa00), 0.5 * (ss01 + sa01), 0.5 * (ss11 + sa11)
-            m01 = 0.5 * (ss01 - sa01)
-            v00, v01, v10, v11 = 0.5 * (ss00 - sa00), m01, -m01, 0.5 * (sa11 - ss11)
+            (d00, p01, d11, v00, m01, v11, _, _, _, _, _, _, shift,
+             pf) = _segment(al, be, ab, k2, eib, 0.5 * lengths[r, i])
+            v01, v10 = m01, -m01
             a00, a01, a11 = a00 + d00, a01 - p01, a11 + d11
             r00, r01, r11 = d00, p01, d11
             # the clamped-clamped functions cancel the segment's poles
-            prod, log_abs = _rescaled(prod * (ds * da), log_abs + 2.0 * shift)
+            prod, log_abs = _rescaled(prod * pf, log_abs + 2.0 * shift)
         a10 = a01
         for j in range(nd):
             if nodes[r, j] == i:

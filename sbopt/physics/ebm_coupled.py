@@ -44,7 +44,7 @@ from sbopt.physics.beam import (_coefficients, _half_quantities, stiffness_from_
                                 wavenumbers)
 
 __all__ = ["CoupledShapes", "coupled_shapes", "LoopEnvelope", "loop_envelope",
-           "loop_amplitudes", "loop_power", "PowerSum",
+           "loop_amplitudes", "loop_power", "power_exponents", "PowerSum",
            "balance_loops",
            "NonConvergenceError"]
 
@@ -358,9 +358,7 @@ class LoopEnvelope:
 
         exponents = tuple(float(p) for p in exponents)
         if not _COMPILED_BALANCE:
-            env, wts = self.arrays()
-            return (np.stack([np.sum(env**p * wts, axis=(2, 3)) for p in exponents], axis=-1)
-                    if exponents else np.empty(env.shape[:2] + (0,)), env.max(axis=(2, 3)))
+            return _gauss_moments(*self.arrays(), exponents)
         todo = tuple(p for p in dict.fromkeys(exponents) if p not in self._moments)
         if todo or "max" not in self._moments:
             m, e_max = loop_moments(self.plus, self.minus, self.shift, self.decay,
@@ -370,6 +368,26 @@ class LoopEnvelope:
         out = np.stack([self._moments[p] for p in exponents], axis=-1) if exponents else \
             np.empty(shape + (0,))
         return out, self._moments["max"]
+
+
+def _gauss_moments(env, wts, exponents):
+    """:meth:`LoopEnvelope.moments` from the Gauss-point arrays (the reference)."""
+    moments = [np.sum(env**p * wts, axis=(2, 3)) for p in exponents]
+    return (np.stack(moments, axis=-1) if moments else np.empty(env.shape[:2] + (0,)),
+            env.max(axis=(2, 3)))
+
+
+def power_exponents(curve=None, law=None):
+    """The powers of the loops' envelope :func:`loop_power` integrates for a wind curve (a
+    polynomial's 0, 1, ...; none for other curves) or a self-damping power law (its l), so
+    that one :meth:`LoopEnvelope.moments` pass can serve both."""
+    from sbopt.physics.wind_power import PolynomialCurve
+
+    if law is not None:
+        return (float(law.l),)
+    if isinstance(curve, PolynomialCurve):
+        return tuple(float(i) for i in range(len(curve.coefficients)))
+    return ()
 
 
 def loop_envelope(solution: _batch.BatchSolution) -> LoopEnvelope:
@@ -440,7 +458,8 @@ def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=N
     Returns ``total(y)`` for y ``(B, F, K)`` m: ``sum over loops of per_length(y * envelope)``
     integrated with the weights. envelope, weights: :func:`loop_amplitudes`'s arrays, or a
     :class:`LoopEnvelope` (weights None: its moments are then integrated compiled, and the
-    Gauss-point arrays are made only if the loops must be summed directly). Shortcuts, exact, returned as a :class:`PowerSum`: a
+    Gauss-point arrays are made only if the loops must be summed directly). Shortcuts, exact,
+    returned as a :class:`PowerSum` (of the envelope's moments of :func:`power_exponents`): a
     power-law self-damping ``law`` is ``P/L(y) * sum(env^l w)``; a polynomial wind ``curve``
     uses the moments ``sum(env^i w)`` wherever no loop passes the polynomial's zero (beyond it
     the curve is clipped at 0 and the loops are summed directly).
@@ -458,8 +477,7 @@ def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=N
             return arrays
     else:
         def moments(exponents):
-            return (np.stack([np.sum(envelope**p * weights, axis=(2, 3)) for p in exponents],
-                             axis=-1), envelope.max(axis=(2, 3)))
+            return _gauss_moments(envelope, weights, exponents)
 
         def env_wts():
             return envelope, weights
@@ -478,24 +496,21 @@ def loop_power(per_length, envelope, weights, frequency_hz, *, law=None, curve=N
         a = y[:, None, None, :] * e[..., None]
         return np.sum(per_length(a, fr[:, None, None, None]) * wr[..., None], axis=(1, 2))
 
+    exponents = power_exponents(curve, law)
     if law is not None:
-        e_l = moments((float(law.l),))[0][..., 0]
+        e_l = moments(exponents)[0][..., 0]
         unit = law.power_per_length_w_m(1.0, f, tension_n)  # P/L at y = 1 m
-        return PowerSum((unit * e_l)[..., None], (float(law.l),),
-                        np.full(e_l.shape, np.inf))
-    from sbopt.physics.wind_power import PolynomialCurve
-
-    if isinstance(curve, PolynomialCurve):
+        return PowerSum((unit * e_l)[..., None], exponents, np.full(e_l.shape, np.inf))
+    if exponents:  # a polynomial curve
         coef = np.asarray(curve.coefficients, dtype=float)
         roots = np.roots(coef[::-1])
         real = roots[np.abs(roots.imag) < 1e-12].real
         r_zero = float(real[real > 0].min()) if np.any(real > 0) else np.inf
         factor = 1.0 / np.sqrt(1.0 + (curve.turbulence_intensity / 0.09) ** 2)
         scale = f**3 * diameter_m**4 * factor
-        m_i, e_max = moments(tuple(float(i) for i in range(coef.size)))
+        m_i, e_max = moments(exponents)
         terms = [scale * c * m_i[..., i] / diameter_m**i for i, c in enumerate(coef)]
-        return PowerSum(np.stack(np.broadcast_arrays(*terms), axis=-1),
-                        tuple(float(i) for i in range(coef.size)),
+        return PowerSum(np.stack(np.broadcast_arrays(*terms), axis=-1), exponents,
                         r_zero * diameter_m / e_max, direct)
     return direct
 

@@ -174,7 +174,7 @@ class _Evaluator:
         """Energy balance per layout and frequency (see :mod:`sbopt.physics.ebm`): the exact
         coupled form (default) or the classical one-way form."""
         from sbopt.physics.self_damping import as_power_law
-        from sbopt.physics.wind_power import PolynomialCurve, curve
+        from sbopt.physics.wind_power import curve
 
         p, span = self.p, self.p.span
         c = span.conductor
@@ -190,7 +190,7 @@ class _Evaluator:
         if ex.coupling == "one-way":
             return self._ebm_one_way(f, omega, blocks, wind_curve, law, wanted)
         from sbopt.physics.ebm_coupled import (balance_loops, coupled_shapes, loop_envelope,
-                                               loop_power)
+                                               loop_power, power_exponents)
 
         d, t = c.diameter_m, span.tension_n
         cs = coupled_shapes(c, t, self.positions, self.damper_nodes, blocks, omega,
@@ -199,9 +199,8 @@ class _Evaluator:
                             fields="damper_clamp_strain" in set(wanted))
         sol = cs.solution
         envelope = loop_envelope(sol)
-        powers = (law.l,) + (tuple(range(len(wind_curve.coefficients)))
-                             if isinstance(wind_curve, PolynomialCurve) else ())
-        envelope.moments(powers)  # every power the balance integrates, in one pass
+        # every power the balance integrates, in one pass
+        envelope.moments(power_exponents(law=law) + power_exponents(curve=wind_curve))
         cd = self._damper_power(omega, blocks, self._clamp_motion(sol.nodal))  # W / amp^2
 
         wind = loop_power(lambda a, fa: wind_curve.power_w(a, fa, d), envelope, None, f,

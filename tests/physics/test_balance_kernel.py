@@ -99,8 +99,9 @@ def test_balance_pass_equals_the_array_iteration_on_random_sums(seed, l_):
     l_sum = PowerSum(loss[None], (l_,), np.full((1, rows), np.inf))
     coef = np.concatenate([wind, -loss, -cd[:, None]], axis=1)
     fast = balance_pass(coef, exps + (l_, 2.0), y_max, 40, 80)
-    ref = balance_loops(w_sum, l_sum, cd[None], y_max[None], n_grid=40)[0]
-    # the reference path: PowerSum.__call__ through the array iteration
+    with pytest.MonkeyPatch.context() as mp:  # the reference: PowerSum.__call__ in the arrays
+        mp.setattr(ebm_coupled, "_COMPILED_BALANCE", False)
+        ref = balance_loops(w_sum, l_sum, cd[None], y_max[None], n_grid=40)[0]
     assert np.allclose(fast, ref, rtol=1e-11, atol=0)
 
 
@@ -130,9 +131,11 @@ def test_balance_takes_the_largest_crossing():
     coef = np.array([[a * b * c, -(a * b + a * c + b * c), a + b + c, -1.0]])
     exps = (0.0, 1.0, 2.0, 3.0)
     fast = balance_pass(coef, exps, np.array([1e-2]), 40, 80)
-    ref = balance_loops(PowerSum(coef[None], exps, np.full((1, 1), np.inf)),
-                        PowerSum(np.zeros((1, 1, 1)), (2.5,), np.full((1, 1), np.inf)),
-                        np.zeros((1, 1)), np.full((1, 1), 1e-2), n_grid=40)
+    with pytest.MonkeyPatch.context() as mp:  # the array iteration
+        mp.setattr(ebm_coupled, "_COMPILED_BALANCE", False)
+        ref = balance_loops(PowerSum(coef[None], exps, np.full((1, 1), np.inf)),
+                            PowerSum(np.zeros((1, 1, 1)), (2.5,), np.full((1, 1), np.inf)),
+                            np.zeros((1, 1)), np.full((1, 1), 1e-2), n_grid=40)
     assert fast[0] == pytest.approx(c, rel=1e-13)
     assert ref[0, 0] == pytest.approx(c, rel=1e-13)
 
