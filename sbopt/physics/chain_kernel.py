@@ -40,14 +40,12 @@ def _abs2(z):
 
 @njit(cache=True, fastmath=_FAST)
 def _work(n_seg):
-    n = n_seg + 1
-    c = np.empty((7, n_seg), np.complex128)  # d00, p01, d11, o00, m01, o11, exp(-2 beta c)
-    h = np.empty((5, n_seg), np.complex128)  # scaled sin, cos, tanh, 1/ds, 1/da
-    hsh = np.empty(n_seg, np.float64)  # the circular part's scaling shift
-    return (c, h, hsh, np.empty((n, 2, 2), np.complex128), np.empty((n_seg, 2, 2), np.complex128),
-            np.empty((n, 2, 2), np.complex128), np.empty((n, 2), np.complex128),
-            np.empty((n, 2), np.complex128), np.empty((n, 2), np.complex128),
-            np.empty((n_seg, 2), np.float64))  # the circular part's |C+|, |C-| (scaled)
+    """The grid pass's work arrays: per node (inverse Schur complement q00 q01 q10 q11, the
+    coupling block to the next node u00 u01 u10 u11, the eliminated load y0 y1, the solution
+    x0 x1), per segment (scaled sin, cos, tanh(beta c), 1/ds, 1/da, exp(-2 beta c)) and per
+    segment (the circular part's scaling shift, its |C+|, |C-| scaled)."""
+    return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 6), np.complex128),
+            np.empty((n_seg, 3), np.float64))
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -93,13 +91,12 @@ def _segment(al, be, ab, k2, eib, c):
 
 
 @njit(cache=True, fastmath=_FAST)
-def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, work,
+def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, nw, sw, sf,
            amplitude=True):
-    """One layout b at one frequency f: fills work's x (the nodal solution) and returns the
-    end curvatures and the amplitude's lower bound (NaN unless amplitude)."""
-    cw, hw, hsh, dg, up, inv, y, rhs, x, crest = work
-    d00, p01, d11, o00, m01, o11, he = cw[0], cw[1], cw[2], cw[3], cw[4], cw[5], cw[6]
-    hs, hc, ht, hds, hda = hw[0], hw[1], hw[2], hw[3], hw[4]
+    """One layout b at one frequency f: fills the work arrays (:func:`_work`; the nodal
+    solution in nw[:, 10:12]) and returns the end curvatures and the amplitude's lower bound
+    (NaN unless amplitude). Each node is assembled, constrained and eliminated as soon as its
+    segments are known, in local variables, as :func:`_logdet_row` does."""
     n_seg = lengths.shape[1]
     n = n_seg + 1
     nd = nodes.shape[1]
@@ -107,89 +104,86 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
     elastic = (support > 0.0) and not clamped
     ab = al * be
     k2 = al * al + be * be
-    for s in range(n_seg):
-        (d00[s], p01[s], d11[s], o00[s], m01[s], o11[s], hs[s], hc[s], ht[s], hds[s], hda[s],
-         he[s], hsh[s], _) = _segment(al, be, ab, k2, eib, 0.5 * lengths[b, s])
-    # node blocks
+    r00 = r01 = r11 = 0j  # the previous segment's block at its right-hand node
+    u00 = u01 = u10 = u11 = 0j  # its coupling block (left node, right node)
+    q00 = q01 = q10 = q11 = 0j  # the inverse of the previous node's Schur complement
+    y0 = y1 = 0j  # the previous node's eliminated load
+    first01 = first11 = first_m01 = first_o11 = 0j  # segment 0's moment row
+    last01 = last11 = last_m01 = last_o11 = 0j  # the last segment's
     for i in range(n):
-        dg[i, 0, 0] = 0.0
-        dg[i, 0, 1] = 0.0
-        dg[i, 1, 1] = 0.0
-        rhs[i, 0] = load[bl, fl, 2 * i]
-        rhs[i, 1] = load[bl, fl, 2 * i + 1]
-    for s in range(n_seg):
-        dg[s, 0, 0] += d00[s]
-        dg[s, 0, 1] -= p01[s]
-        dg[s, 1, 1] += d11[s]
-        dg[s + 1, 0, 0] += d00[s]
-        dg[s + 1, 0, 1] += p01[s]
-        dg[s + 1, 1, 1] += d11[s]
-        up[s, 0, 0] = o00[s]
-        up[s, 0, 1] = m01[s]
-        up[s, 1, 0] = -m01[s]
-        up[s, 1, 1] = o11[s]
-    for i in range(n):
-        dg[i, 1, 0] = dg[i, 0, 1]
-    for j in range(nd):
-        i = nodes[b, j]
-        for p in range(2):
-            for q in range(2):
-                dg[i, p, q] += blocks[bb, f, j, p, q]
-    if elastic:
-        dg[0, 1, 1] += support
-        dg[n - 1, 1, 1] += support
-    # held dofs: a unit diagonal, decoupled (as the array code)
-    for end in range(2):
-        node = 0 if end == 0 else n - 1
-        for dof in range(2):
-            if dof == 1 and not clamped:
-                continue
-            for q in range(2):
-                dg[node, dof, q] = 0.0
-                dg[node, q, dof] = 0.0
-            dg[node, dof, dof] = 1.0
-            if node < n - 1:
-                up[node, dof, 0] = 0.0
-                up[node, dof, 1] = 0.0
-            if node > 0:
-                up[node - 1, 0, dof] = 0.0
-                up[node - 1, 1, dof] = 0.0
-            rhs[node, dof] = 0.0
-    # forward elimination (lower block = transpose of the upper one)
-    s00, s01, s10, s11 = dg[0, 0, 0], dg[0, 0, 1], dg[0, 1, 0], dg[0, 1, 1]
-    y0, y1 = rhs[0, 0], rhs[0, 1]
-    for i in range(n):
+        a00, a01, a11 = r00, r01, r11
+        v00 = v01 = v10 = v11 = 0j
+        if i < n_seg:  # segment i, between nodes i and i + 1
+            (d00, p01, d11, v00, m01, v11, sh, ch, t, ids, ida, e, shift,
+             _) = _segment(al, be, ab, k2, eib, 0.5 * lengths[b, i])
+            v01, v10 = m01, -m01
+            a00, a01, a11 = a00 + d00, a01 - p01, a11 + d11
+            r00, r01, r11 = d00, p01, d11
+            sw[i, 0], sw[i, 1], sw[i, 2], sw[i, 3], sw[i, 4], sw[i, 5] = sh, ch, t, ids, ida, e
+            sf[i, 0] = shift
+            if i == 0:
+                first01, first11, first_m01, first_o11 = p01, d11, m01, v11
+            if i == n_seg - 1:
+                last01, last11, last_m01, last_o11 = p01, d11, m01, v11
+        a10 = a01
+        for j in range(nd):
+            if nodes[b, j] == i:
+                a00 += blocks[bb, f, j, 0, 0]
+                a01 += blocks[bb, f, j, 0, 1]
+                a10 += blocks[bb, f, j, 1, 0]
+                a11 += blocks[bb, f, j, 1, 1]
+        g0, g1 = load[bl, fl, 2 * i], load[bl, fl, 2 * i + 1]
+        if i == 0 or i == n - 1:
+            if elastic:
+                a11 += support
+            # w held (and theta if clamped): a unit diagonal, decoupled (as the array code)
+            a00, a01, a10 = 1.0 + 0j, 0j, 0j
+            g0 = 0j
+            v00 = v01 = 0j
+            if i > 0:
+                u00 = u10 = 0j
+            if clamped:
+                a01 = a10 = 0j
+                a11 = 1.0 + 0j
+                g1 = 0j
+                v10 = v11 = 0j
+                if i > 0:
+                    u01 = u11 = 0j
+        s00, s01, s10, s11 = a00, a01, a10, a11
         if i > 0:
-            u00, u01 = up[i - 1, 0, 0], up[i - 1, 0, 1]
-            u10, u11 = up[i - 1, 1, 0], up[i - 1, 1, 1]
-            q00, q01 = inv[i - 1, 0, 0], inv[i - 1, 0, 1]
-            q10, q11 = inv[i - 1, 1, 0], inv[i - 1, 1, 1]
+            nw[i - 1, 4], nw[i - 1, 5], nw[i - 1, 6], nw[i - 1, 7] = u00, u01, u10, u11
+            # the lower block is the transpose of the upper one
             m00 = u00 * q00 + u10 * q10
             m01_ = u00 * q01 + u10 * q11
             m10 = u01 * q00 + u11 * q10
             m11 = u01 * q01 + u11 * q11
-            s00 = dg[i, 0, 0] - (m00 * u00 + m01_ * u10)
-            s01 = dg[i, 0, 1] - (m00 * u01 + m01_ * u11)
-            s10 = dg[i, 1, 0] - (m10 * u00 + m11 * u10)
-            s11 = dg[i, 1, 1] - (m10 * u01 + m11 * u11)
-            y0 = rhs[i, 0] - (m00 * y[i - 1, 0] + m01_ * y[i - 1, 1])
-            y1 = rhs[i, 1] - (m10 * y[i - 1, 0] + m11 * y[i - 1, 1])
-        r = 1.0 / (s00 * s11 - s01 * s10)
-        inv[i, 0, 0], inv[i, 0, 1] = s11 * r, -s01 * r
-        inv[i, 1, 0], inv[i, 1, 1] = -s10 * r, s00 * r
-        y[i, 0], y[i, 1] = y0, y1
+            s00 = a00 - (m00 * u00 + m01_ * u10)
+            s01 = a01 - (m00 * u01 + m01_ * u11)
+            s10 = a10 - (m10 * u00 + m11 * u10)
+            s11 = a11 - (m10 * u01 + m11 * u11)
+            y0, y1 = g0 - (m00 * y0 + m01_ * y1), g1 - (m10 * y0 + m11 * y1)
+        else:
+            y0, y1 = g0, g1
+        rr = 1.0 / (s00 * s11 - s01 * s10)
+        q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
+        nw[i, 0], nw[i, 1], nw[i, 2], nw[i, 3] = q00, q01, q10, q11
+        nw[i, 8], nw[i, 9] = y0, y1
+        u00, u01, u10, u11 = v00, v01, v10, v11
+    x0 = x1 = 0j
     for i in range(n - 1, -1, -1):
-        r0, r1 = y[i, 0], y[i, 1]
+        r0, r1 = nw[i, 8], nw[i, 9]
         if i < n - 1:
-            r0 = r0 - (up[i, 0, 0] * x[i + 1, 0] + up[i, 0, 1] * x[i + 1, 1])
-            r1 = r1 - (up[i, 1, 0] * x[i + 1, 0] + up[i, 1, 1] * x[i + 1, 1])
-        x[i, 0] = inv[i, 0, 0] * r0 + inv[i, 0, 1] * r1
-        x[i, 1] = inv[i, 1, 0] * r0 + inv[i, 1, 1] * r1
+            r0 = r0 - (nw[i, 4] * x0 + nw[i, 5] * x1)
+            r1 = r1 - (nw[i, 6] * x0 + nw[i, 7] * x1)
+        x0 = nw[i, 0] * r0 + nw[i, 1] * r1
+        x1 = nw[i, 2] * r0 + nw[i, 3] * r1
+        nw[i, 10], nw[i, 11] = x0, x1
     # end curvatures from the end segments' moment rows
-    q0 = -p01[0] * x[0, 0] + d11[0] * x[0, 1] - m01[0] * x[1, 0] + o11[0] * x[1, 1]
+    q0 = (-first01 * nw[0, 10] + first11 * nw[0, 11] - first_m01 * nw[1, 10]
+          + first_o11 * nw[1, 11])
     ls = n_seg - 1
-    ql = (m01[ls] * x[ls, 0] + o11[ls] * x[ls, 1] + p01[ls] * x[ls + 1, 0]
-          + d11[ls] * x[ls + 1, 1])
+    ql = (last_m01 * nw[ls, 10] + last_o11 * nw[ls, 11] + last01 * nw[ls + 1, 10]
+          + last11 * nw[ls + 1, 11])
     c0 = -q0 / eib
     c1 = ql / eib
     if not amplitude:  # its search costs more than the solve
@@ -200,8 +194,8 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
     best = 0.0  # squared
     for s in range(n_seg):
         c = 0.5 * lengths[b, s]
-        w1, r1, w2, r2 = x[s, 0], x[s, 1], x[s + 1, 0], x[s + 1, 1]
-        sh, ch, t, ids, ida = hs[s], hc[s], ht[s], hds[s], hda[s]
+        w1, r1, w2, r2 = nw[s, 10], nw[s, 11], nw[s + 1, 10], nw[s + 1, 11]
+        sh, ch, t, ids, ida, e2 = sw[s, 0], sw[s, 1], sw[s, 2], sw[s, 3], sw[s, 4], sw[s, 5]
         ws, rs = 0.5 * (w1 + w2), 0.5 * (r2 - r1)
         wa, ra = 0.5 * (w2 - w1), 0.5 * (r1 + r2)
         a_s = (be * t * ws - rs) * ids
@@ -214,12 +208,11 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         xi0 = math.atan2(rel.imag, rel.real) / (2.0 * ar)  # the touching points
         best = max(best, _abs2(w1), _abs2(w2))
         acp, acm = math.sqrt(_abs2(cp)), math.sqrt(_abs2(cm))
-        crest[s, 0], crest[s, 1] = acp, acm
+        sf[s, 1], sf[s, 2] = acp, acm
         unit_p = cp / acp if acp > 0.0 else 1.0 + 0j  # exp(i arg cp)
         bp, bm = b_s + b_a, b_s - b_a
-        e2 = he[s]
         iden = 1.0 / (1.0 + e2)
-        scale = math.exp(-hsh[s])
+        scale = math.exp(-sf[s, 0])
         for side in range(2):
             if side == 0:
                 u = xi0 + c
@@ -250,8 +243,7 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
-    work = _work(n_seg)
-    x = work[8]
+    nw, sw, sf = _work(n_seg)
     for b in range(n_b):
         bw = b if alpha.shape[0] > 1 else 0
         bb = b if blocks.shape[0] > 1 else 0
@@ -259,18 +251,18 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
         for f in range(n_f):
             fl = f if load.shape[1] > 1 else 0
             c0, c1, amp = _point(lengths, b, alpha[bw, f], beta[bw, f], ei[bw, f], nodes,
-                                 blocks, bb, f, load, bl, fl, support, work, amplitude)
+                                 blocks, bb, f, load, bl, fl, support, nw, sw, sf, amplitude)
             for i in range(n):
-                nodal[b, f, 2 * i] = x[i, 0]
-                nodal[b, f, 2 * i + 1] = x[i, 1]
+                nodal[b, f, 2 * i] = nw[i, 10]
+                nodal[b, f, 2 * i + 1] = nw[i, 11]
             curv[b, f, 0] = c0
             curv[b, f, 1] = c1
             famp[b, f] = amp
             if crest_out.shape[0]:  # the loops' envelope (only with the amplitude)
                 for s in range(n_seg):
-                    crest_out[b, f, s, 0] = work[9][s, 0]
-                    crest_out[b, f, s, 1] = work[9][s, 1]
-                    shift_out[b, f, s] = work[2][s]
+                    crest_out[b, f, s, 0] = sf[s, 1]
+                    crest_out[b, f, s, 1] = sf[s, 2]
+                    shift_out[b, f, s] = sf[s, 0]
 
 
 def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
@@ -527,8 +519,7 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
     n_b, n_seg = lengths.shape
     n_f = omega.shape[0]
     n = n_seg + 1
-    work = _work(n_seg)
-    xs = work[8]
+    nw, sw, sf = _work(n_seg)
     for b in range(n_b):
         bb = b if blocks.shape[0] > 1 else 0
         bl = b if load.shape[0] > 1 else 0
@@ -564,7 +555,7 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                 eic = bending * complex(1.0, eta)
                 al, be = _wavenumbers(tension * complex(1.0, eta), eic, mw2)
                 c0, c1, amp = _point(lengths, b, al, be, eic, nodes, blocks, bb, f, load, bl,
-                                     fl, support, work)
+                                     fl, support, nw, sw, sf)
                 g = log_k[f] + exponent * math.log(max(2.0 * amp / diameter, 1e-12))
                 r = x - g
                 if abs(r) <= tol:
@@ -584,8 +575,8 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                 x = new
             iterations[b, f] = it if converged else -1
             for i in range(n):
-                nodal[b, f, 2 * i] = xs[i, 0]
-                nodal[b, f, 2 * i + 1] = xs[i, 1]
+                nodal[b, f, 2 * i] = nw[i, 10]
+                nodal[b, f, 2 * i + 1] = nw[i, 11]
             curv[b, f, 0] = c0
             curv[b, f, 1] = c1
             famp[b, f] = amp

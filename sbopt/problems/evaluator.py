@@ -134,7 +134,16 @@ class _Evaluator:
 
     def blocks(self, omega):
         """``(B or 1, F, nd, 2, 2)`` damper clamp stiffnesses at omega ``(B or 1, F)``."""
-        per_variant = np.stack([d.clamp_stiffness(omega, s) for d, s in self.variants], axis=-3)
+        # a damper at end B is the mirror image of the same damper at end A: theta changes
+        # sign, so its stiffness is S K S with S = diag(1, -1) (half the damper solves)
+        at_a = [d.clamp_stiffness(omega, s) for d, s in self.variants[0::2]]
+        per_variant = []
+        for k in at_a:
+            mirrored = k.copy()
+            mirrored[..., 0, 1] *= -1.0
+            mirrored[..., 1, 0] *= -1.0
+            per_variant += [k, mirrored]
+        per_variant = np.stack(per_variant, axis=-3)
         b, f = self.variant.shape[0], per_variant.shape[1]
         cols = np.arange(f)[None, :, None]
         variant = self.variant[:, None, :]

@@ -101,6 +101,26 @@ def test_batch_results_do_not_depend_on_batch_composition():
             assert alone[name][0] == pytest.approx(together[name][i], rel=1e-12)
 
 
+def test_damper_blocks_are_each_variants_own_clamp_stiffness():
+    """The evaluator computes the end-B dampers as mirror images (S K S, S = diag(1, -1)) of
+    the end-A ones: each block must equal that damper's own clamp stiffness, turned round or
+    not, with its inboard arm towards mid-span (+1 at end A, -1 at end B)."""
+    p = problem()
+    lay = Layouts(np.array([[1.0], [1.2]]), np.array([[1.1], [0.9]]),
+                  np.array([[0], [1]]), np.array([[1], [0]]))
+    ev = ev_mod._Evaluator(p, lay)
+    omega = 2.0 * np.pi * np.geomspace(5.0, 60.0, 40)[None, :]
+    got = ev.blocks(omega)  # (2, F, 2 dampers, 2, 2)
+    d, t = p.damper, flipped(p.damper)
+    assert d.inboard != d.outboard  # an asymmetric damper, so turning it round matters
+    expect = [[d.clamp_stiffness(omega[0], 1), t.clamp_stiffness(omega[0], -1)],
+              [t.clamp_stiffness(omega[0], 1), d.clamp_stiffness(omega[0], -1)]]
+    for b in range(2):
+        for j in range(2):
+            assert np.max(np.abs(got[b, :, j] - expect[b][j])) <= 1e-12 * np.max(
+                np.abs(expect[b][j]))
+
+
 def test_self_damping_law_in_a_problem():
     p = problem(excitation=Excitation(amplitude_n=20.0, damping=ThesisSelfDamping()),
                 objectives=("max_clamp_strain_microstrain",))
