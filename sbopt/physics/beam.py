@@ -257,7 +257,17 @@ _CHUNK_POINTS = 2_000_000  # samples evaluated at once
 def _search(args, offset, lo, hi, xs):
     """Max |w + offset| over the sample points xs ``(N, K)`` inside ``[lo, hi]`` ``(N,)``, each
     sampled local maximum (the best _STARTS) polished by safeguarded Newton steps on
-    ``Re(conj(w) w') = 0``. args: per-entry field coefficients ``(N,)``."""
+    ``Re(conj(w) w') = 0``. args: per-entry field coefficients ``(N,)``. Compiled
+    (:func:`sbopt.physics.chain_kernel.search_points`); :func:`_search_array` is the
+    reference."""
+    from sbopt.physics.chain_kernel import search_points
+
+    return search_points(*args, np.broadcast_to(offset, np.shape(lo)), lo, hi, xs, _STARTS,
+                         _NEWTON_STEPS)
+
+
+def _search_array(args, offset, lo, hi, xs):
+    """:func:`_search` on whole arrays (every start polished for all _NEWTON_STEPS)."""
     (w,) = _field_xi(*args, xs, offset, (0,))
     aw = np.abs(w)
     best = aw.max(axis=-1)

@@ -10,7 +10,8 @@ Also here, the same way: :func:`fixed_point_pass`, amplitude-dependent self-damp
 point (:func:`sbopt.physics.batch.solve_grid_fixed_point`); :func:`logdet_pass` and
 :func:`newton_pass`, the coupled EBM's characteristic function and its secant iteration
 (:mod:`sbopt.physics.ebm_coupled`); :func:`field_points`, the field at the exact amplitude
-search's points (:func:`sbopt.physics.beam._field_xi`).
+search's points (:func:`sbopt.physics.beam._field_xi`), and :func:`search_points`, that
+search's sampled maxima and their Newton polish (:func:`sbopt.physics.beam._search_array`).
 
 Scope: nodal loads (no distributed load). The array code stays the reference, and
 tests/physics/test_batch.py holds the two together (objectives to 1e-9).
@@ -30,7 +31,8 @@ _FAST = {"contract", "arcp"}
 change; no assumption about NaN, infinity or the sign of zero, which the branch cuts of the
 complex square roots and the convergence tests rely on)."""
 
-__all__ = ["grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points"]
+__all__ = ["grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points",
+           "search_points"]
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -509,6 +511,154 @@ def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_deriva
     out = np.empty((n_derivatives,) + xi.shape, np.complex128)
     _field_points(cplx(alpha), cplx(beta), real(c), real(shift), cplx(a_s), cplx(b_s),
                   cplx(a_a), cplx(b_a), xi, cplx(offset), out)
+    return out
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
+    """w + off, w', w'' (the first nder; the others 0) of a segment at xi = x, as
+    :func:`_field_points`: e2sh = exp(-2 shift), e2bc = exp(-2 beta c); each pair of
+    exponentials from one of them (the boundary layer's from the nearer end's, which never
+    underflows there)."""
+    ar, ai = al.real, al.imag
+    cs, sn = math.cos(ar * x), math.sin(ar * x)
+    g1 = math.exp(-ai * x - sh)
+    g2 = e2sh / g1
+    e1 = complex(g1 * cs, g1 * sn)
+    e2 = complex(g2 * cs, -g2 * sn)
+    cx = 0.5 * (e1 + e2)
+    sx = -0.5j * (e1 - e2)
+    if x < 0.0:
+        em = cmath.exp(-be * (x + cc))
+        ep = e2bc / em
+    else:
+        ep = cmath.exp(be * (x - cc))
+        em = e2bc / ep
+    ep, em = ep * iden, em * iden
+    chh, shh = ep + em, ep - em
+    w = a_s * cx + b_s * chh + a_a * sx + b_a * shh + off
+    w1 = w2 = 0j
+    if nder > 1:
+        w1 = -a_s * al * sx + b_s * be * shh + a_a * al * cx + b_a * be * chh
+    if nder > 2:
+        al2, be2 = al * al, be * be
+        w2 = -a_s * al2 * cx + b_s * be2 * chh - a_a * al2 * sx + b_a * be2 * shh
+    return w, w1, w2
+
+
+@njit(cache=True, fastmath=_FAST)
+def _search_pass(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,
+                 n_steps, out):
+    n, k = xs.shape
+    aw = np.empty(k)
+    est = np.empty(k)
+    peak = np.empty(k, np.bool_)
+    m = min(n_starts, k)
+    xt = np.empty(m + 4)
+    pick = np.empty(m + 4, np.int64)
+    for i in range(n):
+        al, be, cc, sh = alpha[i], beta[i], c[i], shift[i]
+        e2bc = cmath.exp(-2.0 * be * cc)
+        iden = 1.0 / (1.0 + e2bc)
+        e2sh = math.exp(-2.0 * sh)
+        as_, bs_, aa_, ba_, off = a_s[i], b_s[i], a_a[i], b_a[i], offset[i]
+        best = 0.0
+        for j in range(k):
+            w = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, xs[i, j], 1)[0]
+            aw[j] = abs(w)
+            best = max(best, aw[j])
+        for j in range(k):
+            p = True
+            if j > 0:
+                p = p and aw[j] >= aw[j - 1]
+            if j < k - 1:
+                p = p and aw[j] >= aw[j + 1]
+            peak[j] = p
+            est[j] = aw[j]
+            if 0 < j < k - 1:
+                y0, y1, y2 = aw[j - 1], aw[j], aw[j + 1]
+                cv = 2.0 * y1 - y0 - y2
+                if cv > 0:
+                    est[j] = y1 + (y0 - y2) ** 2 / (8.0 * cv)
+        # the m best peaks by their parabola's vertex (non-peaks rank as -1)
+        for q in range(m):
+            bj, bv = -1, -math.inf
+            for j in range(k):
+                v = est[j] if peak[j] else -1.0
+                taken = False
+                for r in range(q):
+                    if pick[r] == j:
+                        taken = True
+                if not taken and v > bv:
+                    bj, bv = j, v
+            pick[q] = bj
+        # and the first two and last two peaks (the last sample / the first if fewer)
+        f0 = f1 = k - 1
+        l0 = l1 = 0
+        for j in range(k):
+            if peak[j]:
+                if j < f0:
+                    f0, f1 = j, f0
+                elif j < f1:
+                    f1 = j
+                if j > l1:
+                    l0, l1 = l1, j
+                elif j > l0:
+                    l0 = j
+        pick[m], pick[m + 1], pick[m + 2], pick[m + 3] = f0, f1, l0, l1
+        for q in range(m + 4):
+            xt[q] = xs[i, pick[q]]
+        cap = min(hi[i] - lo[i], math.pi / al.real) / 8.0
+        for q in range(m + 4):
+            dup = False
+            for r in range(q):
+                if pick[r] == pick[q]:
+                    dup = True  # the same start polishes to the same point
+            if dup:
+                continue
+            x = xt[q]
+            settled = False
+            for _ in range(n_steps):
+                w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off,
+                                    x, 3)
+                best = max(best, abs(w))
+                g1 = (w.conjugate() * w1).real
+                g2 = abs(w1) ** 2 + (w.conjugate() * w2).real
+                step = -g1 / g2 if g2 < 0.0 else 0.0
+                if math.isnan(step):
+                    step = 0.0
+                step = min(max(step, -cap), cap)
+                new = min(max(x + step, lo[i]), hi[i])
+                moved = abs(new - x)
+                x = new
+                if moved <= 1e-13 * cap:  # converged: the rest of the steps stay here
+                    settled = True
+                    break
+            if not settled:
+                best = max(best, abs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_,
+                                             ba_, off, x, 1)[0]))
+        out[i] = best
+
+
+def search_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,
+                  n_steps):
+    """Max |w + offset| per entry over its sample points xs ``(N, K)`` (m from each segment's
+    centre, sorted, inside ``[lo, hi]``), as :func:`sbopt.physics.beam._search_array`: the
+    n_starts best sampled local maxima (by the vertex of the parabola through their samples)
+    and the first and last two, each polished by up to n_steps safeguarded Newton steps on
+    ``Re(conj(w) w') = 0`` (a start stops once its step falls below 1e-13 of the step cap,
+    and a start picked twice runs once). Per-entry field coefficients ``(N,)``; m."""
+    xs = np.ascontiguousarray(xs, dtype=np.float64)
+    n = xs.shape[0]
+    cplx = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=np.complex128)  # noqa
+    real = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=np.float64)  # noqa
+    out = np.empty(n, np.float64)
+    if n and xs.shape[1]:
+        _search_pass(cplx(alpha), cplx(beta), real(c), real(shift), cplx(a_s), cplx(b_s),
+                     cplx(a_a), cplx(b_a), cplx(offset), real(lo), real(hi), xs, int(n_starts),
+                     int(n_steps), out)
+    else:
+        out[:] = 0.0
     return out
 
 

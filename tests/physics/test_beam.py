@@ -171,6 +171,33 @@ def test_max_abs_against_dense_sampling(length, f_hz, eta, seed, offset):
     assert fast <= got * (1 + 1e-12)  # the fast form is a lower bound
 
 
+def test_compiled_search_equals_the_array_search():
+    """The compiled exact-amplitude search (early Newton stop, a start picked twice polished
+    once, the boundary layer's exponentials from the nearer end) finds what the array search
+    finds, on random segments from a fraction of a loop to 400 m, with and without an offset,
+    over the end regions' sample points the exact search uses."""
+    from sbopt.physics import beam
+
+    rng = np.random.default_rng(7)
+    n = 400
+    length = np.exp(rng.uniform(np.log(0.2), np.log(400.0), n))
+    f_hz = rng.uniform(3.0, 150.0, n)
+    eta = rng.uniform(0.0, 0.05, n)
+    a, b = wavenumbers(2 * np.pi * f_hz, T * (1 + 1j * eta), EI * (1 + 1j * eta), M)
+    d = rng.normal(size=(n, 4)) + 1j * rng.normal(size=(n, 4))
+    d[:, 1::2] *= a.real[:, None]
+    offset = np.where(rng.random(n) < 0.3, 0.3, 0.0)
+    c, shift, a_s, b_s, a_a, b_a = beam._coefficients(length, a, b, d)
+    args = (a, b, c, shift, a_s, b_s, a_a, b_a)
+    period = np.pi / a.real
+    reach = np.minimum(2.0 * period + 4.0 / b.real, 2.0 * c)
+    xs = beam._region_points(-c, -c + reach, b.real, True, False, 40)
+    got = beam._search(args, offset, -c, -c + reach, xs)
+    ref = beam._search_array(args, offset, -c, -c + reach, xs)
+    assert np.all(ref > 0)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=0)
+
+
 @pytest.mark.parametrize("length,f_hz", [(0.5, 8.0), (3.3, 80.0), (40.0, 30.0), (1400.0, 120.0)])
 def test_square_integral_against_quadrature(length, f_hz):
     a, b = wavenumbers(2 * np.pi * f_hz, T, EI, M)
