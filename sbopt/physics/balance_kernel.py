@@ -156,11 +156,15 @@ def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, exponents, int
             for s in range(n_s):
                 c = half_length[b, s]
                 ap, am, sh = plus[b, f, s], minus[b, f, s], shift[b, f, s]
+                # g1 g2 = exp(-2 shift): one exponential per point where neither that
+                # product nor g1 underflows (|decay xi| <= shift, so g1 >= exp(-2 shift))
+                e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
                 # the rule is symmetric (point n_g - 1 - k is minus point k, same weight): the
                 # two exponentials at xi serve xi and -xi
                 for k in range(n_g // 2):
                     xi = c * xg[k]
-                    g1, g2 = math.exp(-ai * xi - sh), math.exp(ai * xi - sh)
+                    g1 = math.exp(-ai * xi - sh)
+                    g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * xi - sh)
                     w = c * wg[k]
                     e = ap * g1 + am * g2
                     largest = max(largest, e)

@@ -73,8 +73,11 @@ def _segment(al, be, ab, k2, eib, c):
     e2 = complex(g2 * cz, -g2 * sz)
     sh = (e1 - e2) * -0.5j
     ch = (e1 + e2) * 0.5
-    e = cmath.exp(-2.0 * be * c)
-    t = (1.0 - e) / (1.0 + e)
+    if be.real * c > 373.0:  # exp(-2 beta c) is 0 in double precision: no sincos for it
+        e, t = 0j, 1.0 + 0j
+    else:
+        e = cmath.exp(-2.0 * be * c)
+        t = (1.0 - e) / (1.0 + e)
     ds = be * t * ch + al * sh
     da = be * sh - al * t * ch
     ids, ida = 1.0 / ds, 1.0 / da
@@ -405,13 +408,6 @@ def _logdet_pass(lengths, omega, mu, tension, bending, mass, nodes, blocks, supp
 
 
 @njit(cache=True, fastmath=_FAST)
-def _log_f(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
-    phase, log_abs = _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes,
-                                 blocks, support)
-    return complex(log_abs, math.atan2(phase.imag, phase.real))
-
-
-@njit(cache=True, fastmath=_FAST)
 def _finite(z):
     return math.isfinite(z.real) and math.isfinite(z.imag)
 
@@ -423,21 +419,22 @@ def _newton_pass(lengths, omega, mu0, scale, cap, tension, bending, mass, nodes,
         args = (tension, bending, mass, nodes, blocks, support)
         mu = mu0[r]
         prev_mu = mu + 1e-7 * scale[r]  # a forward difference for the first step
-        prev_log = _log_f(lengths, r, omega[r], prev_mu, *args)
+        prev_phase, prev_log = _logdet_row(lengths, r, omega[r], prev_mu, *args)
         done = False
         it = 0
         while it < max_iter:
             it += 1
-            log_here = _log_f(lengths, r, omega[r], mu, *args)
-            at_root = log_here.real == -math.inf  # F = 0 exactly (a bare span)
-            ratio = cmath.exp(log_here - prev_log)  # F(mu) / F(mu_prev)
+            phase, log_here = _logdet_row(lengths, r, omega[r], mu, *args)
+            at_root = log_here == -math.inf  # F = 0 exactly (a bare span)
+            # F(mu) / F(mu_prev) from the unit phases and the log magnitudes
+            ratio = phase * prev_phase.conjugate() * math.exp(log_here - prev_log)
             step = -(mu - prev_mu) * ratio / (ratio - 1.0)
             size = abs(step)
             if size > cap[r]:
                 step = step * cap[r] / size
             if at_root or not _finite(step):
                 step = 0j
-            prev_mu, prev_log = mu, log_here
+            prev_mu, prev_phase, prev_log = mu, phase, log_here
             mu = mu + step
             if at_root or abs(step) <= rtol * scale[r] or not _finite(ratio):
                 done = True
