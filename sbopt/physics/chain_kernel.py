@@ -466,34 +466,57 @@ def logdet_pass(lengths_m, omega, mass_shift, tension_n, bending_stiffness_n_m2,
     return phase, log_abs
 
 
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
+    """w + off, w', w'' (the first nder; the others 0) of a segment at xi = x m from its
+    centre (:func:`sbopt.physics.beam._field_xi`): e2sh = exp(-2 shift) (0: not used),
+    e2bc = exp(-2 beta c), iden = 1 / (1 + e2bc). Each pair of exponentials comes from one
+    of them: the circular pair's product is e2sh, the boundary layer's is e2bc (the nearer
+    end's computed, the other from it)."""
+    ar, ai = al.real, al.imag
+    cs, sn = math.cos(ar * x), math.sin(ar * x)
+    g1 = math.exp(-ai * x - sh)
+    g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * x - sh)
+    e1 = complex(g1 * cs, g1 * sn)
+    e2 = complex(g2 * cs, -g2 * sn)
+    cx = 0.5 * (e1 + e2)
+    sx = -0.5j * (e1 - e2)
+    if x < 0.0:
+        em = cmath.exp(-be * (x + cc))
+        # far inside a long segment both are below 1e-290: 0 (no division by a denormal)
+        ep = e2bc / em if abs(em.real) + abs(em.imag) > 1e-290 else 0j
+    else:
+        ep = cmath.exp(be * (x - cc))
+        em = e2bc / ep if abs(ep.real) + abs(ep.imag) > 1e-290 else 0j
+    ep, em = ep * iden, em * iden
+    chh, shh = ep + em, ep - em
+    w = a_s * cx + b_s * chh + a_a * sx + b_a * shh + off
+    w1 = w2 = 0j
+    if nder > 1:
+        w1 = -a_s * al * sx + b_s * be * shh + a_a * al * cx + b_a * be * chh
+    if nder > 2:
+        al2, be2 = al * al, be * be
+        w2 = -a_s * al2 * cx + b_s * be2 * chh - a_a * al2 * sx + b_a * be2 * shh
+    return w, w1, w2
+
+
 @njit(cache=True, fastmath=_FAST)
 def _field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, out):
     n, k = xi.shape
     nder = out.shape[0]
     for i in range(n):
         al, be, cc, sh = alpha[i], beta[i], c[i], shift[i]
-        ar, ai = al.real, al.imag
-        a_s_, b_s_, a_a_, b_a_, off = a_s[i], b_s[i], a_a[i], b_a[i], offset[i]
-        iden = 1.0 / (1.0 + cmath.exp(-2.0 * be * cc))
-        al2, be2 = al * al, be * be
+        e2bc = cmath.exp(-2.0 * be * cc)
+        iden = 1.0 / (1.0 + e2bc)
+        e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0  # 0: g2 directly (no denormals)
         for j in range(k):
-            x = xi[i, j]
-            cs, sn = math.cos(ar * x), math.sin(ar * x)
-            g1, g2 = math.exp(-ai * x - sh), math.exp(ai * x - sh)
-            e1 = complex(g1 * cs, g1 * sn)
-            e2 = complex(g2 * cs, -g2 * sn)
-            cx = 0.5 * (e1 + e2)
-            sx = -0.5j * (e1 - e2)
-            ep = cmath.exp(be * (x - cc)) * iden
-            em = cmath.exp(-be * (x + cc)) * iden
-            chh, shh = ep + em, ep - em
-            out[0, i, j] = a_s_ * cx + b_s_ * chh + a_a_ * sx + b_a_ * shh + off
+            w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s[i], b_s[i], a_a[i],
+                                b_a[i], offset[i], xi[i, j], nder)
+            out[0, i, j] = w
             if nder > 1:
-                out[1, i, j] = (-a_s_ * al * sx + b_s_ * be * shh + a_a_ * al * cx
-                                + b_a_ * be * chh)
+                out[1, i, j] = w1
             if nder > 2:
-                out[2, i, j] = (-a_s_ * al2 * cx + b_s_ * be2 * chh - a_a_ * al2 * sx
-                                + b_a_ * be2 * shh)
+                out[2, i, j] = w2
 
 
 def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_derivatives):
@@ -511,38 +534,6 @@ def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_deriva
     return out
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
-def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
-    """w + off, w', w'' (the first nder; the others 0) of a segment at xi = x, as
-    :func:`_field_points`: e2sh = exp(-2 shift), e2bc = exp(-2 beta c); each pair of
-    exponentials from one of them (the boundary layer's from the nearer end's, which never
-    underflows there)."""
-    ar, ai = al.real, al.imag
-    cs, sn = math.cos(ar * x), math.sin(ar * x)
-    g1 = math.exp(-ai * x - sh)
-    g2 = e2sh / g1
-    e1 = complex(g1 * cs, g1 * sn)
-    e2 = complex(g2 * cs, -g2 * sn)
-    cx = 0.5 * (e1 + e2)
-    sx = -0.5j * (e1 - e2)
-    if x < 0.0:
-        em = cmath.exp(-be * (x + cc))
-        ep = e2bc / em
-    else:
-        ep = cmath.exp(be * (x - cc))
-        em = e2bc / ep
-    ep, em = ep * iden, em * iden
-    chh, shh = ep + em, ep - em
-    w = a_s * cx + b_s * chh + a_a * sx + b_a * shh + off
-    w1 = w2 = 0j
-    if nder > 1:
-        w1 = -a_s * al * sx + b_s * be * shh + a_a * al * cx + b_a * be * chh
-    if nder > 2:
-        al2, be2 = al * al, be * be
-        w2 = -a_s * al2 * cx + b_s * be2 * chh - a_a * al2 * sx + b_a * be2 * shh
-    return w, w1, w2
-
-
 @njit(cache=True, fastmath=_FAST)
 def _search_pass(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,
                  n_steps, out):
@@ -557,7 +548,7 @@ def _search_pass(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, 
         al, be, cc, sh = alpha[i], beta[i], c[i], shift[i]
         e2bc = cmath.exp(-2.0 * be * cc)
         iden = 1.0 / (1.0 + e2bc)
-        e2sh = math.exp(-2.0 * sh)
+        e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
         as_, bs_, aa_, ba_, off = a_s[i], b_s[i], a_a[i], b_a[i], offset[i]
         best = 0.0
         for j in range(k):

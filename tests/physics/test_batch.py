@@ -173,14 +173,16 @@ def test_grid_pass_equals_the_array_code():
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n_der=st.sampled_from([1, 2, 3]))
 def test_compiled_field_points_equal_the_array_formula(seed, n_der):
-    """The exact amplitude search's field evaluation, compiled, against the array formula."""
+    """The exact amplitude search's field evaluation, compiled, against the array formula,
+    on segments up to 10 km (where both boundary-layer exponentials underflow inside and the
+    circular part's scaling shift can pass 300)."""
     from sbopt.physics.beam import _field_xi, _field_xi_array
 
     rng = np.random.default_rng(seed)
     n, k = 6, 9
     omega = 2 * np.pi * rng.uniform(3.0, 150.0, n)
     alpha, beta, _ = batch.conductor_wavenumbers(DRAKE, 28000.0, omega, rng.uniform(0, 0.2))
-    c = rng.uniform(0.1, 200.0, n)
+    c = np.exp(rng.uniform(np.log(0.1), np.log(5000.0), n))
     shift = np.abs(np.imag(alpha) * c)
     coef = [rng.normal(size=n) + 1j * rng.normal(size=n) for _ in range(4)]
     xi = rng.uniform(-1.0, 1.0, (n, k)) * c[:, None]
