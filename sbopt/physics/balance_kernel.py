@@ -62,19 +62,27 @@ def _balance_pass(coef, exponents, integer, y_max, log_ratio, grid_power, max_st
     for r in range(n_rows):
         ym = y_max[r]
         lym = math.log(ym)
+        powers[0] = 1.0
+        for i in range(1, powers.shape[0]):
+            powers[i] = powers[i - 1] * ym
         for j in range(n_terms):
-            scaled[j] = coef[r, j] * ym ** exponents[j]
-        for k in range(n_grid):
+            scaled[j] = coef[r, j] * (powers[integer[j]] if integer[j] >= 0
+                                      else math.exp(exponents[j] * lym))
+        # the grid from the top down, only as far as the largest + to - change
+        h_top = 0.0
+        for j in range(n_terms):
+            h_top += scaled[j] * grid_power[j, n_grid - 1]
+        if h_top > 0.0:  # the wind still wins at the end of the curve's range
+            out[r] = ym
+            continue
+        h[n_grid - 1] = h_top
+        last = -1
+        for k in range(n_grid - 2, -1, -1):
             s = 0.0
             for j in range(n_terms):
                 s += scaled[j] * grid_power[j, k]
             h[k] = s
-        if h[n_grid - 1] > 0.0:  # the wind still wins at the end of the curve's range
-            out[r] = ym
-            continue
-        last = -1
-        for k in range(n_grid - 2, -1, -1):
-            if h[k] > 0.0 and h[k + 1] <= 0.0:
+            if s > 0.0 and h[k + 1] <= 0.0:
                 last = k
                 break
         if last < 0:
