@@ -44,10 +44,12 @@ def _abs2(z):
 def _work(n_seg):
     """The grid pass's work arrays: per node (inverse Schur complement q00 q01 q10 q11, the
     coupling block to the next node u00 u01 u10 u11, the eliminated load y0 y1, the solution
-    x0 x1), per segment (scaled sin, cos, tanh(beta c), 1/ds, 1/da, exp(-2 beta c)) and per
-    segment (the circular part's scaling shift, its |C+|, |C-| scaled)."""
-    return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 6), np.complex128),
-            np.empty((n_seg, 3), np.float64))
+    x0 x1); per segment (scaled sin, cos, tanh(beta c), 1/ds, 1/da, exp(-2 beta c), then for
+    the amplitude bound exp(i arg C+), b+, b-, 1 / (1 + exp(-2 beta c))); per segment (the
+    circular part's scaling shift, its |C+|, |C-| scaled); per touching point (its upper
+    bound, position, circular envelope, segment + side / 2)."""
+    return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 10), np.complex128),
+            np.empty((n_seg, 3), np.float64), np.empty((2 * n_seg, 4), np.float64))
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -97,7 +99,7 @@ def _segment(al, be, ab, k2, eib, c):
 
 @njit(cache=True, fastmath=_FAST)
 def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, nw, sw, sf,
-           amplitude=True):
+           cand, amplitude=True):
     """One layout b at one frequency f: fills the work arrays (:func:`_work`; the nodal
     solution in nw[:, 10:12]) and returns the end curvatures and the amplitude's lower bound
     (NaN unless amplitude). Each node is assembled, constrained and eliminated as soon as its
@@ -193,10 +195,14 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
     c1 = ql / eib
     if not amplitude:  # its search costs more than the solve
         return c0, c1, math.nan
-    # the antinode amplitude's lower bound (segment_max_abs, exact=False)
+    # the antinode amplitude's lower bound (segment_max_abs, exact=False): the end values and
+    # the field at each segment's two touching points; a touching point is evaluated only
+    # where its upper bound (the circular part's envelope there plus the boundary layer's
+    # bound, two real exponentials) could beat the best so far, largest bound first
     ar, ai = al.real, al.imag
     period = math.pi / ar
     best = 0.0  # squared
+    n_cand = 0
     for s in range(n_seg):
         c = 0.5 * lengths[b, s]
         w1, r1, w2, r2 = nw[s, 10], nw[s, 11], nw[s + 1, 10], nw[s + 1, 11]
@@ -214,10 +220,13 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         best = max(best, _abs2(w1), _abs2(w2))
         acp, acm = math.sqrt(_abs2(cp)), math.sqrt(_abs2(cm))
         sf[s, 1], sf[s, 2] = acp, acm
-        unit_p = cp / acp if acp > 0.0 else 1.0 + 0j  # exp(i arg cp)
         bp, bm = b_s + b_a, b_s - b_a
         iden = 1.0 / (1.0 + e2)
+        sw[s, 6] = cp / acp if acp > 0.0 else 1.0 + 0j  # exp(i arg cp)
+        sw[s, 7], sw[s, 8], sw[s, 9] = bp, bm, iden
         scale = math.exp(-sf[s, 0])
+        abp, abm = math.sqrt(_abs2(bp)), math.sqrt(_abs2(bm))
+        a_e2, a_iden = math.sqrt(_abs2(e2)), math.sqrt(_abs2(iden))
         for side in range(2):
             if side == 0:
                 u = xi0 + c
@@ -229,16 +238,39 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
             if not abs(tt) < c:
                 continue
             ea = math.exp(-ai * tt)
-            mag = (acp * ea + acm / ea) * scale
-            ph = ar * tt
-            circ = mag * unit_p * complex(math.cos(ph), math.sin(ph))
+            mag = (acp * ea + acm / ea) * scale  # |circular part| there
             if side == 0:
-                em = cmath.exp(-be * (tt + c))
-                ep = e2 / em
+                a_m = math.exp(-be.real * (tt + c))
+                a_p = a_e2 / a_m
             else:
-                ep = cmath.exp(be * (tt - c))
-                em = e2 / ep
-            best = max(best, _abs2(circ + (bp * ep + bm * em) * iden))
+                a_p = math.exp(be.real * (tt - c))
+                a_m = a_e2 / a_p
+            cand[n_cand, 0] = mag + (abp * a_p + abm * a_m) * a_iden
+            cand[n_cand, 1] = tt
+            cand[n_cand, 2] = mag
+            cand[n_cand, 3] = s + 0.5 * side
+            n_cand += 1
+    for _ in range(n_cand):
+        top, k = -1.0, -1
+        for q in range(n_cand):
+            if cand[q, 0] > top:
+                top, k = cand[q, 0], q
+        if k < 0 or top * top * (1.0 + 1e-12) <= best:  # no touching point left can win
+            break
+        cand[k, 0] = -1.0
+        tt, mag = cand[k, 1], cand[k, 2]
+        s = int(cand[k, 3])
+        c = 0.5 * lengths[b, s]
+        ph = ar * tt
+        circ = mag * sw[s, 6] * complex(math.cos(ph), math.sin(ph))
+        e2 = sw[s, 5]
+        if cand[k, 3] == s:  # the touching point nearest the segment's left end
+            em = cmath.exp(-be * (tt + c))
+            ep = e2 / em
+        else:
+            ep = cmath.exp(be * (tt - c))
+            em = e2 / ep
+        best = max(best, _abs2(circ + (sw[s, 7] * ep + sw[s, 8] * em) * sw[s, 9]))
     return c0, c1, math.sqrt(best)
 
 
@@ -248,7 +280,7 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
-    nw, sw, sf = _work(n_seg)
+    nw, sw, sf, cand = _work(n_seg)
     for b in range(n_b):
         bw = b if alpha.shape[0] > 1 else 0
         bb = b if blocks.shape[0] > 1 else 0
@@ -256,7 +288,8 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
         for f in range(n_f):
             fl = f if load.shape[1] > 1 else 0
             c0, c1, amp = _point(lengths, b, alpha[bw, f], beta[bw, f], ei[bw, f], nodes,
-                                 blocks, bb, f, load, bl, fl, support, nw, sw, sf, amplitude)
+                                 blocks, bb, f, load, bl, fl, support, nw, sw, sf, cand,
+                                 amplitude)
             for i in range(n):
                 nodal[b, f, 2 * i] = nw[i, 10]
                 nodal[b, f, 2 * i + 1] = nw[i, 11]
@@ -657,7 +690,7 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
     n_b, n_seg = lengths.shape
     n_f = omega.shape[0]
     n = n_seg + 1
-    nw, sw, sf = _work(n_seg)
+    nw, sw, sf, cand = _work(n_seg)
     for b in range(n_b):
         bb = b if blocks.shape[0] > 1 else 0
         bl = b if load.shape[0] > 1 else 0
@@ -693,7 +726,7 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                 eic = bending * complex(1.0, eta)
                 al, be = _wavenumbers(tension * complex(1.0, eta), eic, mw2)
                 c0, c1, amp = _point(lengths, b, al, be, eic, nodes, blocks, bb, f, load, bl,
-                                     fl, support, nw, sw, sf)
+                                     fl, support, nw, sw, sf, cand)
                 g = log_k[f] + exponent * math.log(max(2.0 * amp / diameter, 1e-12))
                 r = x - g
                 if abs(r) <= tol:
