@@ -68,9 +68,16 @@ def measure(n_layouts: int = 64) -> dict:
     for name, p in zip(CASES, (pf, eq28, ebm)):
         designs = random_designs(p, n_layouts)
         evaluate_designs(p, designs[:2])  # warm up
-        t0 = time.perf_counter()
-        evaluate_designs(p, designs)
-        out[name] = n_layouts / (time.perf_counter() - t0)
+        # the steady state, as in an optimisation: best of up to 3 evaluations (within 20 s);
+        # the first touches fresh memory, which costs the array-heavy older code most
+        best, start = np.inf, time.perf_counter()
+        for _ in range(3):
+            t0 = time.perf_counter()
+            evaluate_designs(p, designs)
+            best = min(best, time.perf_counter() - t0)
+            if time.perf_counter() - start > 20.0:
+                break
+        out[name] = n_layouts / best
     return out
 
 
@@ -80,7 +87,7 @@ def baseline(ref: str, repeat: int):
 
     rows = alternate(__file__, ["--measure-json"], ref, repeat)
     print(f"batched layouts per second, 366 m, 64 random layouts, best of {repeat} "
-          f"(alternating runs): this tree vs {ref}")
+          f"alternating runs (each the best of up to 3 evaluations): this tree vs {ref}")
     for case in CASES:
         new = max(r[case] for r in rows["this tree"])
         old = max(r[case] for r in rows[ref])

@@ -404,10 +404,17 @@ class GridSolution(BatchSolution):
     fast_amplitude: np.ndarray | None = None
     crest: np.ndarray | None = None  # (B, F, S, 2) the loops' |C+|, |C-| (scaled), if asked
     crest_shift: np.ndarray | None = None  # (B, F, S) their scaling shift
+    loop_slope: np.ndarray | None = None  # (B, F, 2) rad, the free-loop slopes, if computed
 
     @property
     def support_curvatures_per_m(self):
         return self.end_curvature
+
+    @property
+    def support_loop_slopes_rad(self):
+        if self.loop_slope is None:
+            return super().support_loop_slopes_rad
+        return self.loop_slope
 
     def antinode_amplitude(self, exact=True, columns=None):
         if exact and (columns is None or len(columns)):
@@ -439,10 +446,10 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
     lengths = np.diff(positions_m, axis=-1)
     out = grid_pass(lengths, alpha, beta, ei, damper_nodes, damper_blocks, load,
                     support_stiffness, amplitude, envelope)
-    nodal, curv, famp = out[:3]
-    crest, crest_shift = out[3:] if envelope else (None, None)
+    nodal, curv, famp, loop = out[:4]
+    crest, crest_shift = out[4:] if envelope else (None, None)
     return GridSolution(nodal, None, alpha, beta, ei, lengths, np.zeros((1, 1)), None, curv,
-                        famp if amplitude else None, crest, crest_shift)
+                        famp if amplitude else None, crest, crest_shift, loop)
 
 
 def _grid_load(b, n, point_loads, nodal_load=None):
@@ -507,5 +514,5 @@ def solve_grid_fixed_point(conductor: Conductor, tension_n: float, positions_m, 
         raise FloatingPointError("self-damping fixed point did not converge")
     sol = GridSolution(out["nodal"], None, out["alpha"], out["beta"], out["ei"],
                        np.diff(positions_m, axis=-1), np.zeros((1, 1)), None, out["curv"],
-                       out["famp"])
+                       out["famp"], loop_slope=out["loop"])
     return sol, out["famp"]

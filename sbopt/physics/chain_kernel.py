@@ -60,6 +60,16 @@ def _wavenumbers(t, ei, mw2):
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
+def _loop_slope(slope, curvature, al, be):
+    """Free-loop slope (rad, zero-to-peak) next to a span end from w' (into the span) and w''
+    there, as :func:`sbopt.physics.strain.loop_slope_rad`."""
+    b = curvature / (al * al + be * be)
+    p = slope + b * be
+    q = b * al
+    return math.sqrt(0.5 * (_abs2(p) + _abs2(q) + math.sqrt(_abs2(p * p + q * q))))
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _segment(al, be, ab, k2, eib, c):
     """One segment of half length c (m): its exact dynamic stiffness as the six distinct
     entries (:func:`sbopt.physics.beam.stiffness_from_half`, ``distinct=True``) d00, p01, d11,
@@ -276,7 +286,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
 
 @njit(cache=True, fastmath=_FAST)
 def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, nodal, curv,
-               famp, crest_out, shift_out):
+               famp, crest_out, shift_out, loop_out):
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
@@ -296,6 +306,9 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
             curv[b, f, 0] = c0
             curv[b, f, 1] = c1
             famp[b, f] = amp
+            al, be = alpha[bw, f], beta[bw, f]
+            loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
+            loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
             if crest_out.shape[0]:  # the loops' envelope (only with the amplitude)
                 for s in range(n_seg):
                     crest_out[b, f, s, 0] = sf[s, 1]
@@ -306,7 +319,8 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
 def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
               support_stiffness, amplitude=True, envelope=False):
     """Nodal solution ``(B, F, 2N)`` (m, rad), end curvatures ``(B, F, 2)`` (1/m, w'' at x = 0
-    and x = L) and the antinode amplitude's lower bound ``(B, F)`` (m) of a batch.
+    and x = L), the antinode amplitude's lower bound ``(B, F)`` (m) and the free-loop slopes
+    next to the supports ``(B, F, 2)`` (rad, zero-to-peak) of a batch.
 
     lengths_m ``(B, S)`` segment lengths; alpha, beta, ei ``(B or 1, F)`` (1/m, N m^2, from
     :func:`sbopt.physics.batch.conductor_wavenumbers`, with a mass shift if any);
@@ -337,11 +351,12 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
         raise ValueError("the grid pass gives the loops' envelope only with the amplitude")
     crest = np.empty((b, f, n_seg, 2) if envelope else (0, 0, 0, 2), np.float64)
     shift = np.empty((b, f, n_seg) if envelope else (0, 0, 0), np.float64)
+    loop = np.empty((b, f, 2), np.float64)
     _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, float(support_stiffness),
-               bool(amplitude), nodal, curv, famp, crest, shift)
+               bool(amplitude), nodal, curv, famp, crest, shift, loop)
     if envelope:
-        return nodal, curv, famp, crest, shift
-    return nodal, curv, famp
+        return nodal, curv, famp, loop, crest, shift
+    return nodal, curv, famp, loop
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -686,7 +701,7 @@ def search_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs,
 @njit(cache=True, fastmath=_FAST)
 def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, diameter, x0,
                       nodes, blocks, load, support, tol, max_iter, nodal, curv, famp, alpha_out,
-                      beta_out, ei_out, x_out, iterations):
+                      beta_out, ei_out, x_out, iterations, loop_out):
     n_b, n_seg = lengths.shape
     n_f = omega.shape[0]
     n = n_seg + 1
@@ -752,6 +767,8 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
             curv[b, f, 1] = c1
             famp[b, f] = amp
             alpha_out[b, f], beta_out[b, f], ei_out[b, f], x_out[b, f] = al, be, eic, x
+            loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
+            loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
 
 
 def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_per_length_kg_m,
@@ -764,7 +781,8 @@ def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_p
     point (the first from log_zeta0). omega ``(F,)`` rad/s ascending; log_k ``(F,)`` ln K;
     log_zeta0 ``(B or 1, F)`` the start. Returns nodal ``(B, F, 2N)``, end curvatures
     ``(B, F, 2)``, the amplitude bound ``(B, F)`` m, alpha, beta, complex EI and ln zeta
-    ``(B, F)`` at the fixed point, and the iterations per point (-1: not converged)."""
+    ``(B, F)`` at the fixed point, the iterations per point (-1: not converged) and the
+    free-loop slopes next to the supports ``(B, F, 2)`` rad, as a dict."""
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
     omega = np.ascontiguousarray(np.ravel(omega), dtype=np.float64)
@@ -779,7 +797,7 @@ def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_p
                curv=np.empty((b, f, 2), np.complex128), famp=np.empty((b, f)),
                alpha=np.empty((b, f), np.complex128), beta=np.empty((b, f), np.complex128),
                ei=np.empty((b, f), np.complex128), x=np.empty((b, f)),
-               iterations=np.empty((b, f), np.int64))
+               iterations=np.empty((b, f), np.int64), loop=np.empty((b, f, 2)))
     _fixed_point_pass(lengths, omega, float(tension_n), float(bending_stiffness_n_m2),
                       float(mass_per_length_kg_m), np.ascontiguousarray(log_k, np.float64),
                       float(exponent), float(diameter_m), x0, nodes, blocks, load,

@@ -311,7 +311,8 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
         sol = replace(sol, nodal=sol.nodal / amax[..., None],
                       end_curvature=sol.end_curvature / amax[..., None],
                       fast_amplitude=sol.fast_amplitude / amax,
-                      crest=sol.crest / amax[..., None, None])
+                      crest=sol.crest / amax[..., None, None],
+                      loop_slope=sol.loop_slope / amax[..., None])
     else:
         sol = replace(sol, nodal=sol.nodal / amax[..., None])
     return CoupledShapes(sol, mu, steps)
