@@ -155,16 +155,23 @@ def main(argv=None):
     print(f"\nEBM ({ebm.excitation.wind_power_curve}, {ebm.excitation.damping.describe()}): "
           f"{ebm.frequency_grid_hz().size} grid frequencies (half the mode spacing) + peak "
           "refinement per layout")
-    t0 = time.perf_counter()
-    evaluate_designs(problem, designs)
-    t_pf = (time.perf_counter() - t0) / len(designs)
-    for name, p in (("coupled (exact)", ebm), ("one-way", one_way)):
-        t0 = time.perf_counter()
-        evaluate_designs(p, designs)
-        t_e = (time.perf_counter() - t0) / len(designs)
+    # the ratio to the point force: each warmed up (the first call loads the compiled
+    # kernels), then timed alternately, best of 3 each
+    cases = {"point force": problem, "coupled (exact)": ebm, "one-way": one_way}
+    for p in cases.values():
+        evaluate_designs(p, designs[:4])
+    best = dict.fromkeys(cases, np.inf)
+    for _ in range(3):
+        for name, p in cases.items():
+            t0 = time.perf_counter()
+            evaluate_designs(p, designs)
+            best[name] = min(best[name], (time.perf_counter() - t0) / len(designs))
+    t_pf = best["point force"]
+    for name in ("coupled (exact)", "one-way"):
+        t_e = best[name]
         print(f"EBM {name:16s} batched: {1 / t_e:8.1f} layouts/s  ({t_pf / t_e:.2f}x the "
               f"point-force evaluation of the same layouts, {1 / t_pf:.1f} layouts/s, "
-              "this run)")
+              "this run; best of 3 alternating)")
     nsga(ebm, dataclasses.replace(pe.solver, population=args.population,
                                   generations=args.generations), args, "EBM coupled")
 
