@@ -262,8 +262,7 @@ def _search(args, offset, lo, hi, xs):
     reference."""
     from sbopt.physics.chain_kernel import search_points
 
-    return search_points(*args, np.broadcast_to(offset, np.shape(lo)), lo, hi, xs, _STARTS,
-                         _NEWTON_STEPS)
+    return search_points(*args, offset, lo, hi, xs, _STARTS, _NEWTON_STEPS)
 
 
 def _search_array(args, offset, lo, hi, xs):

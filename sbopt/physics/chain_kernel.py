@@ -47,9 +47,9 @@ def _work(n_seg):
     x0 x1); per segment (scaled sin, cos, tanh(beta c), 1/ds, 1/da, exp(-2 beta c), then for
     the amplitude bound exp(i arg C+), b+, b-, 1 / (1 + exp(-2 beta c))); per segment (the
     circular part's scaling shift, its |C+|, |C-| scaled); per touching point (its upper
-    bound, position, circular envelope, segment + side / 2)."""
+    bound, position, circular envelope, segment, side: 0 nearest the left end, 1 the right)."""
     return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 10), np.complex128),
-            np.empty((n_seg, 3), np.float64), np.empty((2 * n_seg, 4), np.float64))
+            np.empty((n_seg, 3), np.float64), np.empty((2 * n_seg, 5), np.float64))
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -67,6 +67,39 @@ def _loop_slope(slope, curvature, al, be):
     p = slope + b * be
     q = b * al
     return math.sqrt(0.5 * (_abs2(p) + _abs2(q) + math.sqrt(_abs2(p * p + q * q))))
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _held(a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11, has_left, elastic,
+          clamped, support):
+    """An end node's block a, its coupling from the left u and to the right v, with the
+    support's rotational spring (if elastic) and w held (and theta if clamped): a unit
+    diagonal, decoupled (as the array code)."""
+    if elastic:
+        a11 += support
+    a00, a01, a10 = 1.0 + 0j, 0j, 0j
+    v00 = v01 = 0j
+    if has_left:
+        u00 = u10 = 0j
+    if clamped:
+        a11 = 1.0 + 0j
+        v10 = v11 = 0j
+        if has_left:
+            u01 = u11 = 0j
+    return a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10, q11):
+    """A node's Schur complement ``a - u^T q u`` after the previous node's elimination (q the
+    inverse of its complement, u the coupling between the two; the lower block is the
+    transpose of the upper one), and the multiplier ``m = u^T q``."""
+    m00 = u00 * q00 + u10 * q10
+    m01 = u00 * q01 + u10 * q11
+    m10 = u01 * q00 + u11 * q10
+    m11 = u01 * q01 + u11 * q11
+    return (a00 - (m00 * u00 + m01 * u10), a01 - (m00 * u01 + m01 * u11),
+            a10 - (m10 * u00 + m11 * u10), a11 - (m10 * u01 + m11 * u11), m00, m01, m10, m11)
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -151,33 +184,17 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
                 a11 += blocks[bb, f, j, 1, 1]
         g0, g1 = load[bl, fl, 2 * i], load[bl, fl, 2 * i + 1]
         if i == 0 or i == n - 1:
-            if elastic:
-                a11 += support
-            # w held (and theta if clamped): a unit diagonal, decoupled (as the array code)
-            a00, a01, a10 = 1.0 + 0j, 0j, 0j
+            (a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10,
+             v11) = _held(a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11, i > 0,
+                          elastic, clamped, support)
             g0 = 0j
-            v00 = v01 = 0j
-            if i > 0:
-                u00 = u10 = 0j
             if clamped:
-                a01 = a10 = 0j
-                a11 = 1.0 + 0j
                 g1 = 0j
-                v10 = v11 = 0j
-                if i > 0:
-                    u01 = u11 = 0j
         s00, s01, s10, s11 = a00, a01, a10, a11
         if i > 0:
             nw[i - 1, 4], nw[i - 1, 5], nw[i - 1, 6], nw[i - 1, 7] = u00, u01, u10, u11
-            # the lower block is the transpose of the upper one
-            m00 = u00 * q00 + u10 * q10
-            m01_ = u00 * q01 + u10 * q11
-            m10 = u01 * q00 + u11 * q10
-            m11 = u01 * q01 + u11 * q11
-            s00 = a00 - (m00 * u00 + m01_ * u10)
-            s01 = a01 - (m00 * u01 + m01_ * u11)
-            s10 = a10 - (m10 * u00 + m11 * u10)
-            s11 = a11 - (m10 * u01 + m11 * u11)
+            s00, s01, s10, s11, m00, m01_, m10, m11 = _schur(a00, a01, a10, a11, u00, u01, u10,
+                                                            u11, q00, q01, q10, q11)
             y0, y1 = g0 - (m00 * y0 + m01_ * y1), g1 - (m10 * y0 + m11 * y1)
         else:
             y0, y1 = g0, g1
@@ -258,7 +275,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
             cand[n_cand, 0] = mag + (abp * a_p + abm * a_m) * a_iden
             cand[n_cand, 1] = tt
             cand[n_cand, 2] = mag
-            cand[n_cand, 3] = s + 0.5 * side
+            cand[n_cand, 3], cand[n_cand, 4] = s, side
             n_cand += 1
     for _ in range(n_cand):
         top, k = -1.0, -1
@@ -274,7 +291,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         ph = ar * tt
         circ = mag * sw[s, 6] * complex(math.cos(ph), math.sin(ph))
         e2 = sw[s, 5]
-        if cand[k, 3] == s:  # the touching point nearest the segment's left end
+        if cand[k, 4] == 0.0:  # the touching point nearest the segment's left end
             em = cmath.exp(-be * (tt + c))
             ep = e2 / em
         else:
@@ -412,30 +429,14 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
                 a01 += blocks[r, j, 0, 1]
                 a10 += blocks[r, j, 1, 0]
                 a11 += blocks[r, j, 1, 1]
-        end = i == 0 or i == n - 1
-        if end:
-            if elastic:
-                a11 += support
-            # w held (and theta if clamped): identity there, no coupling through it
-            a00, a01, a10 = 1.0 + 0j, 0j, 0j
-            v00 = v01 = 0j
-            if i > 0:
-                u00 = u10 = 0j
-            if clamped:
-                a11 = 1.0 + 0j
-                v10 = v11 = 0j
-                if i > 0:
-                    u01 = u11 = 0j
+        if i == 0 or i == n - 1:
+            (a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10,
+             v11) = _held(a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11, i > 0,
+                          elastic, clamped, support)
         s00, s01, s10, s11 = a00, a01, a10, a11
         if i > 0:
-            m00 = u00 * q00 + u10 * q10
-            m01_ = u00 * q01 + u10 * q11
-            m10 = u01 * q00 + u11 * q10
-            m11 = u01 * q01 + u11 * q11
-            s00 = a00 - (m00 * u00 + m01_ * u10)
-            s01 = a01 - (m00 * u01 + m01_ * u11)
-            s10 = a10 - (m10 * u00 + m11 * u10)
-            s11 = a11 - (m10 * u01 + m11 * u11)
+            s00, s01, s10, s11 = _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10,
+                                        q11)[:4]
         det = s00 * s11 - s01 * s10
         if det == 0.0:
             return 0j, -math.inf
