@@ -397,14 +397,16 @@ def solve(conductor: Conductor, tension_n: float, positions_m, damper_nodes, dam
 @dataclass(frozen=True)
 class GridSolution(BatchSolution):
     """A batch solved by the compiled grid pass (:func:`solve_grid`): the nodal solution, the
-    end curvatures and the antinode amplitude's lower bound, without the segment matrices
-    (so no field quantities and no exact amplitude: those need :func:`solve`)."""
+    end curvatures and the antinode amplitude (its lower bound, exact in the columns the pass
+    was asked for), without the segment matrices (so no field quantities: those need
+    :func:`solve`)."""
 
     end_curvature: np.ndarray | None = None
     fast_amplitude: np.ndarray | None = None
     crest: np.ndarray | None = None  # (B, F, S, 2) the loops' |C+|, |C-| (scaled), if asked
     crest_shift: np.ndarray | None = None  # (B, F, S) their scaling shift
     loop_slope: np.ndarray | None = None  # (B, F, 2) rad, the free-loop slopes, if computed
+    exact_mask: np.ndarray | None = None  # (F,) the columns whose amplitude is exact, if any
 
     @property
     def support_curvatures_per_m(self):
@@ -417,17 +419,30 @@ class GridSolution(BatchSolution):
         return self.loop_slope
 
     def antinode_amplitude(self, exact=True, columns=None):
-        if exact and (columns is None or len(columns)):
-            raise ValueError("the grid pass gives the amplitude's lower bound only: exact "
-                             "amplitudes need batch.solve")
         if self.fast_amplitude is None:
             raise ValueError("this grid pass was run with amplitude=False")
+        f = self.fast_amplitude.shape[1]
+        want = _column_mask(f, exact, columns)
+        have = np.zeros(f, bool) if self.exact_mask is None else self.exact_mask
+        if not np.array_equal(want, have):
+            raise ValueError("this grid pass gave exact amplitudes in other columns (else the "
+                             "lower bound): run solve_grid with the columns wanted exact, or "
+                             "batch.solve")
         return self.fast_amplitude
+
+
+def _column_mask(n_columns, exact, columns):
+    """``(F,)`` bool: the columns whose amplitude is exact (all with exact and no columns)."""
+    mask = np.zeros(n_columns, bool)
+    if exact:
+        mask[slice(None) if columns is None else np.asarray(columns, dtype=np.int64)] = True
+    return mask
 
 
 def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes, damper_blocks,
                omega, loss_factor, point_loads=(), support_stiffness=0.0, mass_shift=None,
-               nodal_load=None, amplitude=True, envelope=False) -> GridSolution:
+               nodal_load=None, amplitude=True, envelope=False, exact=False,
+               exact_columns=None) -> GridSolution:
     """:func:`solve` for point and nodal loads (no distributed load), by the compiled
     per-point loop of :mod:`sbopt.physics.chain_kernel`: what a frequency grid needs (nodal
     solution, end curvatures, the amplitude's lower bound), several times faster than the
@@ -435,7 +450,9 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
     amplitude=False: no amplitude (asking the solution for one then raises), for a grid whose
     quantities are slopes and curvatures only: the amplitude's search costs more than the
     solve. envelope=True: also the loops' envelope per segment (``crest``, ``crest_shift``,
-    for :func:`sbopt.physics.ebm_coupled.loop_envelope`)."""
+    for :func:`sbopt.physics.ebm_coupled.loop_envelope`). exact (with the amplitude): the
+    exact antinode amplitude (the largest |w(x)|, as :meth:`BatchSolution.antinode_amplitude`)
+    in exact_columns (default all), the lower bound elsewhere."""
     from sbopt.physics.chain_kernel import grid_pass
 
     positions_m = np.asarray(positions_m, dtype=float)
@@ -444,12 +461,14 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
                                             mass_shift)
     load = _grid_load(b, n, point_loads, nodal_load)
     lengths = np.diff(positions_m, axis=-1)
+    mask = _column_mask(alpha.shape[-1], exact and amplitude, exact_columns)
     out = grid_pass(lengths, alpha, beta, ei, damper_nodes, damper_blocks, load,
-                    support_stiffness, amplitude, envelope)
+                    support_stiffness, amplitude, envelope, np.flatnonzero(mask))
     nodal, curv, famp, loop = out[:4]
     crest, crest_shift = out[4:] if envelope else (None, None)
     return GridSolution(nodal, None, alpha, beta, ei, lengths, np.zeros((1, 1)), None, curv,
-                        famp if amplitude else None, crest, crest_shift, loop)
+                        famp if amplitude else None, crest, crest_shift, loop,
+                        mask if mask.any() else None)
 
 
 def _grid_load(b, n, point_loads, nodal_load=None):

@@ -382,10 +382,15 @@ def _fast_max_abs(c, shift, alpha, beta, coef, dofs, offset):
     ar, ai = np.real(alpha), np.imag(alpha)
     period = np.pi / ar
     cp, cm = 0.5 * (a_s - 1j * a_a), 0.5 * (a_s + 1j * a_a)
-    phase_p = np.angle(cp)
-    xi0 = (np.angle(cm) - phase_p) / (2.0 * ar)
+    xi0 = (np.angle(cm) - np.angle(cp)) / (2.0 * ar)
     best = np.maximum(np.abs(dofs[..., 0] + offset), np.abs(dofs[..., 2] + offset))
     acp, acm = np.abs(cp), np.abs(cm)
+    # the phase there from the larger of the two waves: where one has decayed to rounding
+    # (a heavily damped long segment) its own phase, and so xi0, is noise, and the field is
+    # the other wave's alone
+    forward = acp >= acm
+    phase = np.where(forward, np.angle(cp), np.angle(cm))
+    turn = np.where(forward, ar, -ar)
     bp, bm = b_s + b_a, b_s - b_a
     e2 = np.exp(-2.0 * beta * c)
     den = 1.0 + e2
@@ -393,7 +398,7 @@ def _fast_max_abs(c, shift, alpha, beta, coef, dofs, offset):
     for left, t in ((True, -c + np.mod(xi0 + c, period)), (False, c - np.mod(c - xi0, period))):
         t = np.clip(t, -c, c)
         mag = (acp * np.exp(-ai * t) + acm * np.exp(ai * t)) * scale
-        circ = mag * np.exp(1j * (phase_p + ar * t))  # exact only where t was not clipped
+        circ = mag * np.exp(1j * (phase + turn * t))  # exact only where t was not clipped
         # the exponential of the nearer end directly, the other from it (t is within a loop of
         # that end, so the direct one never underflows)
         if left:

@@ -45,10 +45,12 @@ def _work(n_seg):
     """The grid pass's work arrays: per node (inverse Schur complement q00 q01 q10 q11, the
     coupling block to the next node u00 u01 u10 u11, the eliminated load y0 y1, the solution
     x0 x1); per segment (scaled sin, cos, tanh(beta c), 1/ds, 1/da, exp(-2 beta c), then for
-    the amplitude bound exp(i arg C+), b+, b-, 1 / (1 + exp(-2 beta c))); per segment (the
-    circular part's scaling shift, its |C+|, |C-| scaled); per touching point (its upper
-    bound, position, circular envelope, segment, side: 0 nearest the left end, 1 the right)."""
-    return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 10), np.complex128),
+    the amplitude bound exp(i arg) of the larger of C+ and C-, b+, b-, 1 / (1 + exp(-2 beta
+    c)), then the field coefficients a_s, b_s, a_a, b_a of
+    :func:`sbopt.physics.beam._coefficients`); per segment (the circular part's scaling shift,
+    its |C+|, |C-| scaled); per touching point (its upper bound, position, circular envelope,
+    segment, side: 0 nearest the left end, 1 the right)."""
+    return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 14), np.complex128),
             np.empty((n_seg, 3), np.float64), np.empty((2 * n_seg, 5), np.float64))
 
 
@@ -249,8 +251,14 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         sf[s, 1], sf[s, 2] = acp, acm
         bp, bm = b_s + b_a, b_s - b_a
         iden = 1.0 / (1.0 + e2)
-        sw[s, 6] = cp / acp if acp > 0.0 else 1.0 + 0j  # exp(i arg cp)
+        # exp(i arg) of the larger wave (see beam._fast_max_abs: the smaller one's phase can
+        # be rounding noise)
+        if acp >= acm:
+            sw[s, 6] = cp / acp if acp > 0.0 else 1.0 + 0j
+        else:
+            sw[s, 6] = cm / acm
         sw[s, 7], sw[s, 8], sw[s, 9] = bp, bm, iden
+        sw[s, 10], sw[s, 11], sw[s, 12], sw[s, 13] = a_s, b_s, a_a, b_a
         scale = math.exp(-sf[s, 0])
         abp, abm = math.sqrt(_abs2(bp)), math.sqrt(_abs2(bm))
         a_e2, a_iden = math.sqrt(_abs2(e2)), math.sqrt(_abs2(iden))
@@ -288,7 +296,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         tt, mag = cand[k, 1], cand[k, 2]
         s = int(cand[k, 3])
         c = 0.5 * lengths[b, s]
-        ph = ar * tt
+        ph = ar * tt if sf[s, 1] >= sf[s, 2] else -ar * tt
         circ = mag * sw[s, 6] * complex(math.cos(ph), math.sin(ph))
         e2 = sw[s, 5]
         if cand[k, 4] == 0.0:  # the touching point nearest the segment's left end
@@ -302,12 +310,14 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
 
 
 @njit(cache=True, fastmath=_FAST)
-def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, nodal, curv,
-               famp, crest_out, shift_out, loop_out):
+def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, exact,
+               search, nodal, curv, famp, crest_out, shift_out, loop_out):
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
     nw, sw, sf, cand = _work(n_seg)
+    n_starts, n_steps, n_bl = int(search[0]), int(search[1]), int(search[2])
+    work = _search_work(128, n_starts)
     for b in range(n_b):
         bw = b if alpha.shape[0] > 1 else 0
         bb = b if blocks.shape[0] > 1 else 0
@@ -317,6 +327,9 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
             c0, c1, amp = _point(lengths, b, alpha[bw, f], beta[bw, f], ei[bw, f], nodes,
                                  blocks, bb, f, load, bl, fl, support, nw, sw, sf, cand,
                                  amplitude)
+            if amplitude and exact[f]:
+                amp = _exact_amplitude(lengths, b, alpha[bw, f], beta[bw, f], sw, sf, amp, work,
+                                       n_starts, n_steps, n_bl, search[3])
             for i in range(n):
                 nodal[b, f, 2 * i] = nw[i, 10]
                 nodal[b, f, 2 * i + 1] = nw[i, 11]
@@ -334,7 +347,7 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
 
 
 def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
-              support_stiffness, amplitude=True, envelope=False):
+              support_stiffness, amplitude=True, envelope=False, exact_columns=None):
     """Nodal solution ``(B, F, 2N)`` (m, rad), end curvatures ``(B, F, 2)`` (1/m, w'' at x = 0
     and x = L), the antinode amplitude's lower bound ``(B, F)`` (m) and the free-loop slopes
     next to the supports ``(B, F, 2)`` (rad, zero-to-peak) of a batch.
@@ -347,7 +360,12 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     bound (NaN), which costs more than the rest. envelope=True (with the amplitude): also the
     loops' envelope of every segment, ``|C+|, |C-|`` ``(B, F, S, 2)`` and the shift
     ``(B, F, S)`` of :class:`sbopt.physics.ebm_coupled.LoopEnvelope` (else empty arrays).
+    exact_columns: with the amplitude, the frequency columns whose amplitude is exact (the
+    largest |w(x)| over the span, as :func:`sbopt.physics.beam.span_max_abs`) instead of the
+    lower bound (default none).
     """
+    from sbopt.physics.beam import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
+
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
     two = lambda a: np.ascontiguousarray(np.atleast_2d(a), dtype=np.complex128)  # noqa: E731
@@ -369,8 +387,12 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     crest = np.empty((b, f, n_seg, 2) if envelope else (0, 0, 0, 2), np.float64)
     shift = np.empty((b, f, n_seg) if envelope else (0, 0, 0), np.float64)
     loop = np.empty((b, f, 2), np.float64)
+    exact = np.zeros(f, np.bool_)
+    if exact_columns is not None:
+        exact[np.asarray(exact_columns, dtype=np.int64)] = True
+    search = np.array([_STARTS, _NEWTON_STEPS, _BL_POINTS, _CERTIFY_RTOL], np.float64)
     _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, float(support_stiffness),
-               bool(amplitude), nodal, curv, famp, crest, shift, loop)
+               bool(amplitude), exact, search, nodal, curv, famp, crest, shift, loop)
     if envelope:
         return nodal, curv, famp, loop, crest, shift
     return nodal, curv, famp, loop
@@ -584,97 +606,201 @@ def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_deriva
 
 
 @njit(cache=True, fastmath=_FAST)
+def _search_one(al, be, cc, sh, as_, bs_, aa_, ba_, off, lo, hi, xs, k, aw, est, peak, xt,
+                pick, n_starts, n_steps):
+    """Max |w + off| of one segment's field over its k sorted sample points xs[:k] inside
+    [lo, hi] (m from the centre): the sampled maximum, then the n_starts best sampled local
+    maxima and the first and last two polished by Newton steps (:func:`search_points`).
+    aw, est, peak: work arrays of at least k entries; xt, pick of n_starts + 4."""
+    e2bc = cmath.exp(-2.0 * be * cc)
+    iden = 1.0 / (1.0 + e2bc)
+    e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
+    m = min(n_starts, k)
+    best = 0.0
+    for j in range(k):
+        w = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, xs[j], 1)[0]
+        aw[j] = abs(w)
+        best = max(best, aw[j])
+    for j in range(k):
+        p = True
+        if j > 0:
+            p = p and aw[j] >= aw[j - 1]
+        if j < k - 1:
+            p = p and aw[j] >= aw[j + 1]
+        peak[j] = p
+        est[j] = aw[j]
+        if 0 < j < k - 1:
+            y0, y1, y2 = aw[j - 1], aw[j], aw[j + 1]
+            cv = 2.0 * y1 - y0 - y2
+            if cv > 0:
+                est[j] = y1 + (y0 - y2) ** 2 / (8.0 * cv)
+    # the m best peaks by their parabola's vertex (non-peaks rank as -1)
+    for q in range(m):
+        bj, bv = -1, -math.inf
+        for j in range(k):
+            v = est[j] if peak[j] else -1.0
+            taken = False
+            for r in range(q):
+                if pick[r] == j:
+                    taken = True
+            if not taken and v > bv:
+                bj, bv = j, v
+        pick[q] = bj
+    # and the first two and last two peaks (the last sample / the first if fewer)
+    f0 = f1 = k - 1
+    l0 = l1 = 0
+    for j in range(k):
+        if peak[j]:
+            if j < f0:
+                f0, f1 = j, f0
+            elif j < f1:
+                f1 = j
+            if j > l1:
+                l0, l1 = l1, j
+            elif j > l0:
+                l0 = j
+    pick[m], pick[m + 1], pick[m + 2], pick[m + 3] = f0, f1, l0, l1
+    for q in range(m + 4):
+        xt[q] = xs[pick[q]]
+    cap = min(hi - lo, math.pi / al.real) / 8.0
+    for q in range(m + 4):
+        dup = False
+        for r in range(q):
+            if pick[r] == pick[q]:
+                dup = True  # the same start polishes to the same point
+        if dup:
+            continue
+        x = xt[q]
+        settled = False
+        for _ in range(n_steps):
+            w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, 3)
+            best = max(best, abs(w))
+            g1 = (w.conjugate() * w1).real
+            g2 = abs(w1) ** 2 + (w.conjugate() * w2).real
+            step = -g1 / g2 if g2 < 0.0 else 0.0
+            if math.isnan(step):
+                step = 0.0
+            step = min(max(step, -cap), cap)
+            new = min(max(x + step, lo), hi)
+            moved = abs(new - x)
+            x = new
+            if moved <= 1e-13 * cap:  # converged: the rest of the steps stay here
+                settled = True
+                break
+        if not settled:
+            best = max(best, abs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_,
+                                         off, x, 1)[0]))
+    return best
+
+
+@njit(cache=True, fastmath=_FAST)
 def _search_pass(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,
                  n_steps, out):
     n, k = xs.shape
-    aw = np.empty(k)
-    est = np.empty(k)
-    peak = np.empty(k, np.bool_)
-    m = min(n_starts, k)
-    xt = np.empty(m + 4)
-    pick = np.empty(m + 4, np.int64)
+    aw, est, peak = np.empty(k), np.empty(k), np.empty(k, np.bool_)
+    xt, pick = np.empty(n_starts + 4), np.empty(n_starts + 4, np.int64)
     for i in range(n):
-        al, be, cc, sh = alpha[i], beta[i], c[i], shift[i]
-        e2bc = cmath.exp(-2.0 * be * cc)
-        iden = 1.0 / (1.0 + e2bc)
-        e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
-        as_, bs_, aa_, ba_, off = a_s[i], b_s[i], a_a[i], b_a[i], offset[i]
-        best = 0.0
-        for j in range(k):
-            w = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, xs[i, j], 1)[0]
-            aw[j] = abs(w)
-            best = max(best, aw[j])
-        for j in range(k):
-            p = True
-            if j > 0:
-                p = p and aw[j] >= aw[j - 1]
-            if j < k - 1:
-                p = p and aw[j] >= aw[j + 1]
-            peak[j] = p
-            est[j] = aw[j]
-            if 0 < j < k - 1:
-                y0, y1, y2 = aw[j - 1], aw[j], aw[j + 1]
-                cv = 2.0 * y1 - y0 - y2
-                if cv > 0:
-                    est[j] = y1 + (y0 - y2) ** 2 / (8.0 * cv)
-        # the m best peaks by their parabola's vertex (non-peaks rank as -1)
-        for q in range(m):
-            bj, bv = -1, -math.inf
-            for j in range(k):
-                v = est[j] if peak[j] else -1.0
-                taken = False
-                for r in range(q):
-                    if pick[r] == j:
-                        taken = True
-                if not taken and v > bv:
-                    bj, bv = j, v
-            pick[q] = bj
-        # and the first two and last two peaks (the last sample / the first if fewer)
-        f0 = f1 = k - 1
-        l0 = l1 = 0
-        for j in range(k):
-            if peak[j]:
-                if j < f0:
-                    f0, f1 = j, f0
-                elif j < f1:
-                    f1 = j
-                if j > l1:
-                    l0, l1 = l1, j
-                elif j > l0:
-                    l0 = j
-        pick[m], pick[m + 1], pick[m + 2], pick[m + 3] = f0, f1, l0, l1
-        for q in range(m + 4):
-            xt[q] = xs[i, pick[q]]
-        cap = min(hi[i] - lo[i], math.pi / al.real) / 8.0
-        for q in range(m + 4):
-            dup = False
-            for r in range(q):
-                if pick[r] == pick[q]:
-                    dup = True  # the same start polishes to the same point
-            if dup:
-                continue
-            x = xt[q]
-            settled = False
-            for _ in range(n_steps):
-                w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off,
-                                    x, 3)
-                best = max(best, abs(w))
-                g1 = (w.conjugate() * w1).real
-                g2 = abs(w1) ** 2 + (w.conjugate() * w2).real
-                step = -g1 / g2 if g2 < 0.0 else 0.0
-                if math.isnan(step):
-                    step = 0.0
-                step = min(max(step, -cap), cap)
-                new = min(max(x + step, lo[i]), hi[i])
-                moved = abs(new - x)
-                x = new
-                if moved <= 1e-13 * cap:  # converged: the rest of the steps stay here
-                    settled = True
-                    break
-            if not settled:
-                best = max(best, abs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_,
-                                             ba_, off, x, 1)[0]))
-        out[i] = best
+        out[i] = _search_one(alpha[i], beta[i], c[i], shift[i], a_s[i], b_s[i], a_a[i], b_a[i],
+                             offset[i], lo[i], hi[i], xs[i], k, aw, est, peak, xt, pick,
+                             n_starts, n_steps)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _search_work(size, n_starts):
+    """The exact search's work arrays: sample points, |w| there, the parabola estimates, the
+    peak flags (each ``size``), the starts and their sample indices (n_starts + 4)."""
+    return (np.empty(size), np.empty(size), np.empty(size), np.empty(size, np.bool_),
+            np.empty(n_starts + 4), np.empty(n_starts + 4, np.int64))
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _region_fill(xs, a, b, beta_r, at_a, at_b, n_loop, n_bl):
+    """xs[:k] = :func:`sbopt.physics.beam._region_points` of one entry (n_loop uniform points
+    over [a, b] and n_bl across the boundary layer at a and/or b), sorted; returns k."""
+    step = 1.0 / (n_loop - 1)
+    for j in range(n_loop):
+        xs[j] = a + (b - a) * (j * step if j < n_loop - 1 else 1.0)
+    k = n_loop
+    width = min(4.0 / beta_r, b - a)
+    vstep = 1.0 / (n_bl - 1)
+    for side in range(2):
+        if (side == 0 and not at_a) or (side == 1 and not at_b):
+            continue
+        for j in range(n_bl):
+            v = j * vstep if j < n_bl - 1 else 1.0
+            xs[k] = a + width * v if side == 0 else b - width * v
+            k += 1
+    for j in range(n_loop, k):  # insertion into the sorted uniform points
+        x = xs[j]
+        i = j - 1
+        while i >= 0 and xs[i] > x:
+            xs[i + 1] = xs[i]
+            i -= 1
+        xs[i + 1] = x
+    return k
+
+
+@njit(cache=True, fastmath=_FAST)
+def _exact_segment(al, be, c, sh, a_s, b_s, a_a, b_a, off, work, n_starts, n_steps, n_bl,
+                   rtol):
+    """Exact max |w + off| over the inside of one segment of half length c (m), as
+    :func:`sbopt.physics.beam._exact_max_abs` does for one entry: the whole segment as one
+    region when short; else both end regions (two loops and the boundary layer) and the
+    middle, sampled only where the convex bounds at its ends do not certify it."""
+    xs, aw, est, peak, xt, pick = work
+    period = math.pi / al.real
+    br, ai = be.real, al.imag
+    reach = 2.0 * period + 4.0 / br
+    if 2.0 * c <= 2.0 * reach:
+        n = int(min(math.ceil(2.0 * c / (period / 8.0)) + 2, 64))
+        k = _region_fill(xs, -c, c, br, True, True, n, n_bl)
+        return _search_one(al, be, c, sh, a_s, b_s, a_a, b_a, off, -c, c, xs, k, aw, est,
+                           peak, xt, pick, n_starts, n_steps)
+    n = int(math.ceil(reach / (period / 8.0)) + 2)
+    k = _region_fill(xs, -c, -c + reach, br, True, False, n, n_bl)
+    found = _search_one(al, be, c, sh, a_s, b_s, a_a, b_a, off, -c, -c + reach, xs, k, aw,
+                        est, peak, xt, pick, n_starts, n_steps)
+    # the end at +c: the same region of the mirrored segment (a_a, b_a change sign)
+    found = max(found, _search_one(al, be, c, sh, a_s, b_s, -a_a, -b_a, off, -c, -c + reach,
+                                   xs, k, aw, est, peak, xt, pick, n_starts, n_steps))
+    lo, hi = -c + reach, c - reach
+    acp = abs(0.5 * (a_s - 1j * a_a))
+    acm = abs(0.5 * (a_s + 1j * a_a))
+    den = abs(1.0 + cmath.exp(-2.0 * be * c))
+    bp, bm = abs(b_s + b_a), abs(b_s - b_a)
+    circ = max(acp * math.exp(-ai * lo - sh) + acm * math.exp(ai * lo - sh),
+               acp * math.exp(-ai * hi - sh) + acm * math.exp(ai * hi - sh))
+    hyp = max(bp * math.exp(br * (lo - c)) + bm * math.exp(-br * (lo + c)),
+              bp * math.exp(br * (hi - c)) + bm * math.exp(-br * (hi + c))) / den
+    if circ + hyp + abs(off) > found * (1.0 + rtol):  # sample the middle too
+        nm = int(min(math.ceil((hi - lo) / (period / 8.0)) + 2, 200_000))
+        if nm > xs.size:
+            xs, aw, est, peak = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm, np.bool_)
+        k = _region_fill(xs, lo, hi, br, False, False, nm, n_bl)
+        found = max(found, _search_one(al, be, c, sh, a_s, b_s, a_a, b_a, off, lo, hi, xs, k,
+                                       aw, est, peak, xt, pick, n_starts, n_steps))
+    return found
+
+
+@njit(cache=True, fastmath=_FAST)
+def _exact_amplitude(lengths, b, al, be, sw, sf, best, work, n_starts, n_steps, n_bl, rtol):
+    """The exact antinode amplitude (m) of the point :func:`_point` last solved (with the
+    amplitude; its lower bound is best), as :func:`sbopt.physics.beam.span_max_abs`: the exact
+    search runs on the segments whose upper bound (:func:`sbopt.physics.beam.segment_bound`)
+    exceeds the best lower bound."""
+    n_seg = lengths.shape[1]
+    top = best
+    for s in range(n_seg):
+        acp, acm = sf[s, 1], sf[s, 2]
+        g = math.exp(-2.0 * sf[s, 0])
+        circ = max(acp, acm) + min(acp, acm) * g  # the circular part's bound at its larger end
+        abp, abm = abs(sw[s, 7]), abs(sw[s, 8])
+        hyp = (max(abp, abm) + min(abp, abm) * abs(sw[s, 5])) * abs(sw[s, 9])
+        if circ + hyp > best * (1.0 + rtol):
+            top = max(top, _exact_segment(al, be, 0.5 * lengths[b, s], sf[s, 0], sw[s, 10],
+                                          sw[s, 11], sw[s, 12], sw[s, 13], 0j, work, n_starts,
+                                          n_steps, n_bl, rtol))
+    return top
 
 
 def search_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,

@@ -308,15 +308,16 @@ class _Evaluator:
         wanted = set(wanted)
         if "clamp_strain" in wanted and _strain.needs_amplitude(self.method):
             wanted.add("amplitude_over_diameter")
-        # the compiled grid pass covers what a grid needs: slopes and the amplitude's bound
+        # the compiled grid pass covers the slopes and the amplitude (its bound or exact)
         grid_ok = dist is None and wanted <= GRID_PASS_QUANTITIES
         amplitude = law.amplitude_dependent or "amplitude_over_diameter" in wanted
 
-        def solve_at(z, exact_amplitude=True):
-            if grid_ok and not exact_amplitude:
+        def solve_at(z, exact_amplitude=True, columns=None):
+            if grid_ok:  # compiled, the amplitude exact only in the columns asked for
                 return _batch.solve_grid(c, span.tension_n, self.positions, self.damper_nodes,
                                          blocks, omega, 2.0 * z, points, k_support,
-                                         amplitude=amplitude)
+                                         amplitude=amplitude, exact=exact_amplitude,
+                                         exact_columns=columns)
             return _batch.solve(c, span.tension_n, self.positions, self.damper_nodes, blocks,
                                 omega, 2.0 * z, points, dist, k_support)
 
@@ -333,7 +334,7 @@ class _Evaluator:
             sol, amp = _damping_fixed_point(solve_at, law, f_hz, zeta, c.diameter_m,
                                             span.tension_n, exact)
         else:
-            sol = solve_at(zeta, not lower_bound_only)
+            sol = solve_at(zeta, not lower_bound_only, exact_columns)
         out = {}
         if "amplitude_over_diameter" in wanted:
             if amp is None:

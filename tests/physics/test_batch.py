@@ -84,7 +84,8 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
     monkeypatch.setattr(batch, "solve", lambda *a, **k: solve(*a, **{**k, "method": "dense"}))
 
     def dense_grid(c, t, pos, nodes, blocks, omega, loss, point_loads=(), support_stiffness=0.0,
-                   mass_shift=None, nodal_load=None, amplitude=True, envelope=False):
+                   mass_shift=None, nodal_load=None, amplitude=True, envelope=False,
+                   exact=False, exact_columns=None):
         return solve(c, t, pos, nodes, blocks, omega, loss, point_loads, None, support_stiffness,
                      mass_shift, nodal_load, method="dense")
 
@@ -130,9 +131,14 @@ def test_chain_determinant_equals_slogdet(n_inner, support, seed):
         assert np.allclose(np.exp(1j * (a.imag - d.imag)), 1.0, atol=1e-6)  # phase mod 2 pi
 
 
-def test_grid_pass_equals_the_array_code():
+@pytest.mark.parametrize("loss,grid", [(0.012, "shared"), (0.2, "per layout")])
+def test_grid_pass_equals_the_array_code(loss, grid):
     """The compiled grid pass against the array solution: nodal values, end curvatures and the
-    amplitude's lower bound, on a batch of random layouts of the 366 m span."""
+    amplitude's lower bound, on a batch of random layouts of the 366 m span, on the problem's
+    grid or on random frequencies per layout (as the peak refinement asks). At loss factor 0.2
+    the wave from the force dies out along the long segments; the touching point's phase taken
+    from that wave's coefficient (then rounding noise) once put the compiled 'lower bound' 11 %
+    above the true maximum (layout 12 at 78.5 Hz here): it must stay below the exact amplitude."""
     from sbopt.problems.design_space import layouts_of
     from sbopt.problems.evaluator import _Evaluator
 
@@ -143,11 +149,12 @@ def test_grid_pass_equals_the_array_code():
                 for v in variables(p)} for _ in range(20)]
     (_, lay), = layouts_of(p, designs)
     ev = _Evaluator(p, lay)
-    omega = 2 * np.pi * p.frequency_grid_hz()[None, :]
+    omega = 2 * np.pi * (p.frequency_grid_hz()[None, :] if grid == "shared"
+                         else np.sort(rng.uniform(3.0, 80.0, (20, 40)), axis=1))
     blocks = ev.blocks(omega)
     c, t = p.span.conductor, p.span.tension_n
     for support in (0.0, np.inf, 3000.0):
-        args = (c, t, ev.positions, ev.damper_nodes, blocks, omega, 0.012,
+        args = (c, t, ev.positions, ev.damper_nodes, blocks, omega, loss,
                 [(ev.force_node, 20.0)])
         ref = batch.solve(*args, None, support, method="dense")
         got = batch.solve_grid(*args, support)
@@ -158,8 +165,11 @@ def test_grid_pass_equals_the_array_code():
             + 1e-12 * np.abs(ref.nodal).max()
         amp = ref.antinode_amplitude(False)
         assert np.allclose(got.antinode_amplitude(False), amp, rtol=1e-12, atol=0)
-        assert np.allclose(got.support_loop_slopes_rad, ref.support_loop_slopes_rad,
-                           rtol=1e-10, atol=0)
+        assert np.all(got.antinode_amplitude(False) <= ref.antinode_amplitude(True)
+                      * (1 + 1e-12))
+        slopes = ref.support_loop_slopes_rad  # (1e-18 rad where the wave has died out)
+        assert np.allclose(got.support_loop_slopes_rad, slopes, rtol=1e-10,
+                           atol=1e-10 * slopes.max())
         with pytest.raises(ValueError, match="lower bound"):
             got.antinode_amplitude(True)
         # without the amplitude's search: the same solution, and no amplitude to misread
@@ -168,6 +178,73 @@ def test_grid_pass_equals_the_array_code():
         assert np.array_equal(bare.support_curvatures_per_m, got.support_curvatures_per_m)
         with pytest.raises(ValueError, match="amplitude=False"):
             bare.antinode_amplitude(False)
+
+
+@pytest.mark.parametrize("loss", [1e-4, 0.012, 0.2])
+def test_grid_pass_exact_amplitude_equals_the_array_search(loss):
+    """The grid pass's exact antinode amplitude (the peak refinement's, compiled) against the
+    array code's span_max_abs on the same solution, to 1e-10, in the columns asked for; the
+    others keep the lower bound, and a solution asked for other columns refuses to answer."""
+    from sbopt.problems.design_space import layouts_of
+    from sbopt.problems.evaluator import _Evaluator
+
+    p = load_problem(PROBLEMS / "thesis-366m-point-force.toml").problem
+    rng = np.random.default_rng(9)
+    designs = [{v.name: (float(rng.uniform(*v.bounds)) if v.kind == "real"
+                         else int(rng.integers(v.bounds[0], v.bounds[1] + 1)))
+                for v in variables(p)} for _ in range(16)]
+    (_, lay), = layouts_of(p, designs)
+    ev = _Evaluator(p, lay)
+    omega = 2 * np.pi * np.sort(rng.uniform(3.0, 150.0, (16, 24)), axis=1)
+    blocks = ev.blocks(omega)
+    c, t = p.span.conductor, p.span.tension_n
+    cols = np.sort(rng.choice(24, 10, replace=False))
+    for support in (0.0, np.inf, 3000.0):
+        args = (c, t, ev.positions, ev.damper_nodes, blocks, omega, loss,
+                [(ev.force_node, 20.0)])
+        ref = batch.solve(*args, None, support)
+        got = batch.solve_grid(*args, support, exact=True)
+        np.testing.assert_allclose(got.antinode_amplitude(True), ref.antinode_amplitude(True),
+                                   rtol=1e-10, atol=0)
+        part = batch.solve_grid(*args, support, exact=True, exact_columns=cols)
+        amp = part.antinode_amplitude(True, cols)
+        np.testing.assert_allclose(amp, ref.antinode_amplitude(True, cols), rtol=1e-10, atol=0)
+        rest = np.setdiff1d(np.arange(24), cols)
+        np.testing.assert_allclose(amp[:, rest], ref.antinode_amplitude(False)[:, rest],
+                                   rtol=1e-12, atol=0)
+        with pytest.raises(ValueError, match="other columns"):
+            part.antinode_amplitude(True)
+        with pytest.raises(ValueError, match="other columns"):
+            got.antinode_amplitude(False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), offset=st.sampled_from([0.0, 0.3]))
+def test_compiled_segment_search_equals_the_array_search(seed, offset):
+    """One segment's compiled exact maximum (chain_kernel._exact_segment: the whole segment
+    when short, else both end regions and, unless the convex bounds certify it, the middle)
+    against the array code's _exact_max_abs, on segments from a fraction of a loop to 2 km,
+    light to heavy damping, with and without a constant offset (which makes the middle need
+    sampling)."""
+    from sbopt.physics import beam
+    from sbopt.physics.chain_kernel import _exact_segment, _search_work
+
+    rng = np.random.default_rng(seed)
+    n = 12
+    length = np.exp(rng.uniform(np.log(0.2), np.log(2000.0), n))
+    eta = np.exp(rng.uniform(np.log(1e-4), np.log(0.3), n))
+    a, b = beam.wavenumbers(2 * np.pi * rng.uniform(3.0, 150.0, n), 28000.0 * (1 + 1j * eta),
+                            1602.0 * (1 + 1j * eta), 1.628)
+    d = rng.normal(size=(n, 4)) + 1j * rng.normal(size=(n, 4))
+    d[:, 1::2] *= a.real[:, None]
+    c, shift, a_s, b_s, a_a, b_a = beam._coefficients(length, a, b, d)
+    off = np.full(n, offset + 0j)
+    ref = beam._exact_max_abs(c, shift, a, b, (a_s, b_s, a_a, b_a), off)
+    work = _search_work(128, beam._STARTS)
+    got = [_exact_segment(a[i], b[i], c[i], shift[i], a_s[i], b_s[i], a_a[i], b_a[i], off[i],
+                          work, beam._STARTS, beam._NEWTON_STEPS, beam._BL_POINTS,
+                          beam._CERTIFY_RTOL) for i in range(n)]
+    np.testing.assert_allclose(got, ref, rtol=1e-10, atol=0)
 
 
 @settings(max_examples=30, deadline=None)
