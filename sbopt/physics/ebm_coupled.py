@@ -216,9 +216,8 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
     exact_columns: as :meth:`sbopt.physics.batch.BatchSolution.antinode_amplitude`, for the
     normalisation (a lower bound elsewhere: every physical result of the balance is
     independent of it, only the reported antinode amplitude is not). fields=False: the shapes
-    only need nodal values, end curvatures and, where not exact, the amplitude's bound: the
-    compiled grid pass solves for them (no segment matrices, so no curvature at inner
-    nodes).
+    only need nodal values, end curvatures and the amplitude: the compiled grid pass solves
+    for them (no segment matrices, so no curvature at inner nodes).
     A secant iteration on the entire characteristic function (:func:`_characteristic`), started
     as the module docstring says, the nearer root kept; the shape is then the null vector
     (inverse iteration from a probe load). Raises :class:`NonConvergenceError` if an entry
@@ -300,9 +299,8 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
     held = _batch.constrained_dofs(n, support_stiffness)
     # the null vector by one step of inverse iteration just off the root (exactly on it, as on
     # a bare span, K is singular); the contamination is ~1e-12 of the mode spacing
-    lower_bound = not exact or (exact_columns is not None and len(exact_columns) == 0)
-    grid = not fields and lower_bound
-    solver = partial(_batch.solve_grid, envelope=True) if grid else _batch.solve
+    solver = partial(_batch.solve_grid, envelope=True, exact=exact,
+                     exact_columns=exact_columns) if not fields else _batch.solve
     sol = solver(conductor, tension_n, positions_m, damper_nodes, damper_blocks, omega,
                  0.0, support_stiffness=support_stiffness, mass_shift=mu + 1e-12 * scale,
                  nodal_load=_probe(2 * n, held, shape))
