@@ -53,17 +53,26 @@ def _split(forces):
     return points, q
 
 
-def _solve(span, lay, omega, eta, forces):
-    """Nodal solution ``(F, n)`` and the particular displacement ``(F,)`` (m)."""
+def _solve(span, lay, omega, eta, forces, amplitude=False):
+    """Nodal solution ``(F, n)``, the particular displacement ``(F,)`` (m) and, with
+    amplitude, the exact antinode amplitude ``(F,)`` (m; else None). Point forces alone go
+    through the compiled grid pass (:func:`sbopt.physics.batch.solve_grid`)."""
     points, q = _split(forces)
     w = omega.reshape(1, -1)
-    sol = _batch.solve(span.conductor, span.tension_n, lay.positions_m[None, :],
-                       np.asarray(lay.damper_nodes, dtype=np.int64)[None, :],
-                       damper_blocks(span, w), w, np.reshape(eta, (1, -1)),
-                       point_loads=[(lay.node_of(f.position_m), f.amplitude_n) for f in points],
-                       distributed_n_per_m=q if q != 0.0 else None,
-                       support_stiffness=span.support_rotational_stiffness_n_m_per_rad)
-    return sol.nodal[0], np.broadcast_to(sol.particular[0], omega.shape).copy()
+    args = (span.conductor, span.tension_n, lay.positions_m[None, :],
+            np.asarray(lay.damper_nodes, dtype=np.int64)[None, :], damper_blocks(span, w), w,
+            np.reshape(eta, (1, -1)))
+    loads = [(lay.node_of(f.position_m), f.amplitude_n) for f in points]
+    support = span.support_rotational_stiffness_n_m_per_rad
+    if q == 0.0:
+        sol = _batch.solve_grid(*args, point_loads=loads, support_stiffness=support,
+                                amplitude=amplitude, exact=amplitude)
+        amp = sol.antinode_amplitude(True)[0] if amplitude else None
+        return sol.nodal[0], np.zeros(omega.shape), amp
+    sol = _batch.solve(*args, point_loads=loads, distributed_n_per_m=q,
+                       support_stiffness=support)
+    nodal, wp = sol.nodal[0], np.broadcast_to(sol.particular[0], omega.shape).copy()
+    return nodal, wp, (_antinode(span, lay, omega, eta, nodal, wp) if amplitude else None)
 
 
 def _conductor_wavenumbers(span, omega, eta):
@@ -273,7 +282,7 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
     iters = np.ones(f_hz.shape, dtype=np.int64)
     if not law.amplitude_dependent:
         eta = 2.0 * law.damping_ratio(f_hz, np.ones_like(f_hz), t)
-        nodal, wp = _solve(span, lay, omega, eta, forces)
+        nodal, wp, _ = _solve(span, lay, omega, eta, forces)
         converged = np.ones(f_hz.shape, dtype=bool)
     else:
         zeta = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), t)  # start at Y = 0.1 D
@@ -282,9 +291,9 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
         converged = np.zeros(f_hz.shape, dtype=bool)
         for it in range(1, max_iterations + 1):
             idx = np.flatnonzero(active)
-            sol, wp_i = _solve(span, lay, omega[idx], 2.0 * zeta[idx], forces)
+            sol, _, amp = _solve(span, lay, omega[idx], 2.0 * zeta[idx], forces, True)
             nodal[idx] = sol
-            y_pp = 2.0 * _antinode(span, lay, omega[idx], 2.0 * zeta[idx], sol, wp_i) / d
+            y_pp = 2.0 * amp / d
             new = law.damping_ratio(f_hz[idx], np.maximum(y_pp, 1e-12), t)
             done = np.abs(new - zeta[idx]) <= tolerance * np.abs(new)
             zeta[idx] = new
@@ -294,7 +303,7 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
             if not active.any():
                 break
         # the last update changed zeta: re-solve so nodal and zeta agree
-        nodal, wp = _solve(span, lay, omega, 2.0 * zeta, forces)
+        nodal, wp, _ = _solve(span, lay, omega, 2.0 * zeta, forces)
         eta = 2.0 * zeta
         if require_convergence and not converged.all():
             bad = f_hz[~converged]

@@ -130,8 +130,20 @@ def layout(span: Span, extra_positions_m=()) -> Layout:
 def damper_blocks(span: Span, omega, undamped=False):
     """``omega.shape + (n_dampers, 2, 2)`` condensed clamp stiffnesses of the span's dampers."""
     omega = np.asarray(omega, dtype=float)
-    blocks = [d.clamp_stiffness(omega, span.inboard_sign(d), undamped=undamped)
-              for d in span.dampers]
+    blocks, done = [], []  # done: (the damper at position 0, its inboard sign, its block)
+    for d in span.dampers:
+        sign, model = span.inboard_sign(d), dataclasses.replace(d, position_m=0.0)
+        same = [(s, k) for m, s, k in done if m == model]
+        if same and same[0][0] == sign:
+            k = same[0][1]
+        elif same:  # the same damper turned round: its mirror image, S K S, S = diag(1, -1)
+            k = same[0][1].copy()
+            k[..., 0, 1] *= -1.0
+            k[..., 1, 0] *= -1.0
+        else:
+            k = d.clamp_stiffness(omega, sign, undamped=undamped)
+        done.append((model, sign, k))
+        blocks.append(k)
     if not blocks:
         return np.zeros(omega.shape + (0, 2, 2), dtype=complex)
     return np.stack(blocks, axis=-3)
