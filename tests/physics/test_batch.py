@@ -131,6 +131,20 @@ def test_chain_determinant_equals_slogdet(n_inner, support, seed):
         assert np.allclose(np.exp(1j * (a.imag - d.imag)), 1.0, atol=1e-6)  # phase mod 2 pi
 
 
+def _random_366m_layouts(seed, n):
+    """The 366 m point-force problem, an evaluator on n random layouts of it, and the rng."""
+    from sbopt.problems.design_space import layouts_of
+    from sbopt.problems.evaluator import _Evaluator
+
+    p = load_problem(PROBLEMS / "thesis-366m-point-force.toml").problem
+    rng = np.random.default_rng(seed)
+    designs = [{v.name: (float(rng.uniform(*v.bounds)) if v.kind == "real"
+                         else int(rng.integers(v.bounds[0], v.bounds[1] + 1)))
+                for v in variables(p)} for _ in range(n)]
+    (_, lay), = layouts_of(p, designs)
+    return p, _Evaluator(p, lay), rng
+
+
 @pytest.mark.parametrize("loss,grid", [(0.012, "shared"), (0.2, "per layout")])
 def test_grid_pass_equals_the_array_code(loss, grid):
     """The compiled grid pass against the array solution: nodal values, end curvatures and the
@@ -139,16 +153,7 @@ def test_grid_pass_equals_the_array_code(loss, grid):
     the wave from the force dies out along the long segments; the touching point's phase taken
     from that wave's coefficient (then rounding noise) once put the compiled 'lower bound' 11 %
     above the true maximum (layout 12 at 78.5 Hz here): it must stay below the exact amplitude."""
-    from sbopt.problems.design_space import layouts_of
-    from sbopt.problems.evaluator import _Evaluator
-
-    p = load_problem(PROBLEMS / "thesis-366m-point-force.toml").problem
-    rng = np.random.default_rng(5)
-    designs = [{v.name: (float(rng.uniform(*v.bounds)) if v.kind == "real"
-                         else int(rng.integers(v.bounds[0], v.bounds[1] + 1)))
-                for v in variables(p)} for _ in range(20)]
-    (_, lay), = layouts_of(p, designs)
-    ev = _Evaluator(p, lay)
+    p, ev, rng = _random_366m_layouts(5, 20)
     omega = 2 * np.pi * (p.frequency_grid_hz()[None, :] if grid == "shared"
                          else np.sort(rng.uniform(3.0, 80.0, (20, 40)), axis=1))
     blocks = ev.blocks(omega)
@@ -185,16 +190,7 @@ def test_grid_pass_exact_amplitude_equals_the_array_search(loss):
     """The grid pass's exact antinode amplitude (the peak refinement's, compiled) against the
     array code's span_max_abs on the same solution, to 1e-10, in the columns asked for; the
     others keep the lower bound, and a solution asked for other columns refuses to answer."""
-    from sbopt.problems.design_space import layouts_of
-    from sbopt.problems.evaluator import _Evaluator
-
-    p = load_problem(PROBLEMS / "thesis-366m-point-force.toml").problem
-    rng = np.random.default_rng(9)
-    designs = [{v.name: (float(rng.uniform(*v.bounds)) if v.kind == "real"
-                         else int(rng.integers(v.bounds[0], v.bounds[1] + 1)))
-                for v in variables(p)} for _ in range(16)]
-    (_, lay), = layouts_of(p, designs)
-    ev = _Evaluator(p, lay)
+    p, ev, rng = _random_366m_layouts(9, 16)
     omega = 2 * np.pi * np.sort(rng.uniform(3.0, 150.0, (16, 24)), axis=1)
     blocks = ev.blocks(omega)
     c, t = p.span.conductor, p.span.tension_n
