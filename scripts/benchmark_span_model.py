@@ -5,12 +5,17 @@ Prints: the time for every natural frequency up to 62 Hz of the 366 m span with 
 the 366 m span (two dampers), and the FE reference model's time on the same tasks at the mesh
 that reaches the stated accuracy, with the speed-up ratios.
 
-Usage: python scripts/benchmark_span_model.py [--repeat N] [--quick]
+With ``--baseline REF``: the response sweeps only (constant damping, and the thesis's Eq 2.8
+self-damping on the 366 m span), this tree against git revision REF, alternately in
+subprocesses of one run, and the ratios.
+
+Usage: python scripts/benchmark_span_model.py [--repeat N] [--quick] [--baseline REF]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,7 +23,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+CODE = Path(os.environ.get("SBOPT_BENCH_CODE", ROOT))  # which sbopt to import (--baseline)
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(CODE))
 
 from sbopt.io.span_file import load_span  # noqa: E402
 from sbopt.physics.modes import natural_frequencies_hz  # noqa: E402
@@ -36,11 +43,59 @@ def best_of(fn, repeat):
     return min(times), out
 
 
+RESPONSES = (("27.25 m, 1 damper", "thesis-test-span-27840N.toml", 13.625, 20.0, 0.01),
+             ("366 m, 2 dampers", "thesis-366m-two-dampers.toml", 183.0, 370.9, 0.1))
+
+
+def measure_responses(repeat: int) -> dict:
+    """Best-of-repeat seconds of the 1000-frequency response sweeps, by the sbopt on sys.path:
+    constant damping on both spans, Eq 2.8 self-damping on the 366 m span."""
+    from sbopt.physics.damping import ThesisSelfDamping
+
+    freqs = np.linspace(7.1, 49.7, 1000)
+    out = {}
+    for name, file, x_f, amp, _ in RESPONSES:
+        span = load_span(ROOT / "problems" / file)
+        harmonic_response(span, freqs, PointForce(x_f, amp))  # warm up (compiled kernels)
+        out[f"response 1000 f, {name}"] = best_of(
+            lambda: harmonic_response(span, freqs, PointForce(x_f, amp)), repeat)[0]
+    span = load_span(ROOT / "problems" / RESPONSES[1][1])
+    eq28 = lambda: harmonic_response(span, freqs, PointForce(183.0, 370.9),  # noqa: E731
+                                     damping=ThesisSelfDamping())
+    eq28()
+    out["response 1000 f, 366 m, Eq 2.8"] = best_of(eq28, max(1, repeat // 3))[0]
+    return out
+
+
+def baseline(ref: str, repeat: int):
+    """The response sweeps, this tree against git revision ref, alternately, one run."""
+    from revision_runs import alternate
+
+    rows = alternate(__file__, ["--measure-json", "--repeat", str(repeat)], ref, 3)
+    print(f"response sweeps, best of 3 alternating runs (each the best of {repeat}): "
+          f"this tree vs {ref}")
+    for task in rows["this tree"][0]:
+        new = min(r[task] for r in rows["this tree"])
+        old = min(r[task] for r in rows[ref])
+        print(f"  {task:36s} {new * 1e3:9.2f} ms  vs {old * 1e3:9.2f} ms   ratio "
+              f"{old / new:5.2f}x")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=5, help="timing repeats (best of)")
     p.add_argument("--quick", action="store_true", help="fewer FE frequencies (extrapolated)")
+    p.add_argument("--baseline", help="a git revision to time the responses against")
+    p.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.measure_json:
+        import json
+
+        print(json.dumps(measure_responses(args.repeat)))
+        return
+    if args.baseline:
+        baseline(args.baseline, args.repeat)
+        return
 
     span366 = load_span(ROOT / "problems" / "thesis-366m-two-dampers.toml")
     span27 = load_span(ROOT / "problems" / "thesis-test-span-27840N.toml")
@@ -56,8 +111,7 @@ def main(argv=None):
                  f"FE {f_fe.size} roots, max rel. error {err:.1e}"))
 
     # --- response sweeps: 1000 frequencies ---------------------------------------------------
-    for name, span, x_f, amp, h in (("27.25 m, 1 damper", span27, 13.625, 20.0, 0.01),
-                                    ("366 m, 2 dampers", span366, 183.0, 370.9, 0.1)):
+    for (name, _, x_f, amp, h), span in zip(RESPONSES, (span27, span366)):
         freqs = np.linspace(7.1, 49.7, 1000)
         force = PointForce(x_f, amp)
         t_exact, r = best_of(lambda: harmonic_response(span, freqs, force), args.repeat)
