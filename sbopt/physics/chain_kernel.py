@@ -827,12 +827,15 @@ def search_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs,
 
 @njit(cache=True, fastmath=_FAST)
 def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, diameter, x0,
-                      nodes, blocks, load, support, tol, max_iter, nodal, curv, famp, alpha_out,
-                      beta_out, ei_out, x_out, iterations, loop_out):
+                      nodes, blocks, load, support, tol, lin_tol, max_iter, nodal, curv, famp,
+                      alpha_out, beta_out, ei_out, x_out, iterations, loop_out):
     n_b, n_seg = lengths.shape
     n_f = omega.shape[0]
     n = n_seg + 1
     nw, sw, sf, cand = _work(n_seg)
+    p_nodal = np.empty((n, 2), np.complex128)  # the last solve's nodal values and curvatures
+    p_c = np.empty(2, np.complex128)
+    p_amp = 0.0
     for b in range(n_b):
         bb = b if blocks.shape[0] > 1 else 0
         bl = b if load.shape[0] > 1 else 0
@@ -884,6 +887,30 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                         slope = 1.0
                         has_slope = True
                 new = g if not has_slope else x - r / min(max(slope, 0.2), 5.0)
+                if has_prev and abs((new - x) * (new - px)) <= lin_tol:
+                    # the next iterate is so close that every output there is the line
+                    # through this solve and the last one, to (new - x)(new - px) times their
+                    # second derivative in ln zeta: take it without a solve if its residual
+                    # (from the interpolated amplitude) meets the tolerance
+                    t = (new - x) / (x - px)
+                    amp_new = amp + t * (amp - p_amp)
+                    g_new = log_k[f] + exponent * math.log(max(2.0 * amp_new / diameter, 1e-12))
+                    if abs(new - g_new) <= tol:
+                        for i in range(n):
+                            nw[i, 10] += t * (nw[i, 10] - p_nodal[i, 0])
+                            nw[i, 11] += t * (nw[i, 11] - p_nodal[i, 1])
+                        c0 += t * (c0 - p_c[0])
+                        c1 += t * (c1 - p_c[1])
+                        eta = 2.0 * math.exp(new)
+                        eic = bending * complex(1.0, eta)
+                        al, be = _wavenumbers(tension * complex(1.0, eta), eic, mw2)
+                        amp, x = amp_new, new
+                        converged = True
+                        last_slope = slope
+                        break
+                for i in range(n):
+                    p_nodal[i, 0], p_nodal[i, 1] = nw[i, 10], nw[i, 11]
+                p_c[0], p_c[1], p_amp = c0, c1, amp
                 px, pr, has_prev = x, r, True
                 x = new
             iterations[b, f] = it if converged else -1
@@ -900,12 +927,15 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
 
 def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_per_length_kg_m,
                      log_k, exponent, diameter_m, log_zeta0, damper_nodes, damper_blocks, load,
-                     support_stiffness, tol, max_iter):
+                     support_stiffness, tol, max_iter, linear_tol=1e-10):
     """Amplitude-dependent self-damping per layout and frequency, each point on its own: the
     damping ratio zeta = K(f) Y^exponent (Y = 2 A / D, A the amplitude's lower bound) at its
     fixed point, by the secant steps of :func:`sbopt.problems.evaluator._damping_fixed_point`
     on ln zeta, to |residual| <= tol, each frequency started from the previous one's fixed
-    point (the first from log_zeta0). omega ``(F,)`` rad/s ascending; log_k ``(F,)`` ln K;
+    point (the first from log_zeta0); where the next iterate x' lies so close to the last two,
+    x and x_prev, that ``|(x' - x)(x' - x_prev)| <= linear_tol``, its outputs are the line
+    through theirs (so good to about linear_tol relative) and it is taken without a solve if
+    its residual meets tol. omega ``(F,)`` rad/s ascending; log_k ``(F,)`` ln K;
     log_zeta0 ``(B or 1, F)`` the start. Returns nodal ``(B, F, 2N)``, end curvatures
     ``(B, F, 2)``, the amplitude bound ``(B, F)`` m, alpha, beta, complex EI and ln zeta
     ``(B, F)`` at the fixed point, the iterations per point (-1: not converged) and the
@@ -928,7 +958,8 @@ def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_p
     _fixed_point_pass(lengths, omega, float(tension_n), float(bending_stiffness_n_m2),
                       float(mass_per_length_kg_m), np.ascontiguousarray(log_k, np.float64),
                       float(exponent), float(diameter_m), x0, nodes, blocks, load,
-                      float(support_stiffness), float(tol), int(max_iter), *out.values())
+                      float(support_stiffness), float(tol), float(linear_tol), int(max_iter),
+                      *out.values())
     return out
 
 

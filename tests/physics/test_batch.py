@@ -185,6 +185,44 @@ def test_grid_pass_equals_the_array_code(loss, grid):
             bare.antinode_amplitude(False)
 
 
+@pytest.mark.parametrize("support", [0.0, np.inf, 3000.0], ids=["pinned", "clamped", "elastic"])
+def test_compiled_self_damping_fixed_point_is_its_fixed_point(support, monkeypatch):
+    """The compiled Eq 2.8 fixed point (chain_kernel.fixed_point_pass) against its definition:
+    solved afresh at the damping ratio the law gives for the amplitude it returned, every point
+    reproduces that amplitude and its nodal solution (to 1e-9). Its last step may be the line
+    through the last two solves (linear_tol): the same results to 1e-9 as solving every step,
+    with fewer solves."""
+    import sbopt.physics.chain_kernel as ck
+
+    p, ev, _ = _random_366m_layouts(13, 10)
+    law, c, t = ThesisSelfDamping(), p.span.conductor, p.span.tension_n
+    p = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation, damping=law))
+    f = p.frequency_grid_hz()[None, :]
+    blocks = ev.blocks(2 * np.pi * f)
+    loads = [(ev.force_node, 370.9)]
+    zeta0 = law.damping_ratio(f, np.full(f.shape, 0.1), t)
+    passes, solves = ck.fixed_point_pass, {}
+
+    def counted(*args, linear_tol=1e-10):
+        out = passes(*args, linear_tol=linear_tol)
+        solves[linear_tol] = out["iterations"].mean()
+        return out
+
+    runs = {}
+    for lin in (0.0, 1e-10):
+        monkeypatch.setattr(ck, "fixed_point_pass", lambda *a, lin=lin: counted(*a, linear_tol=lin))
+        runs[lin] = batch.solve_grid_fixed_point(c, t, ev.positions, ev.damper_nodes, blocks, f,
+                                                 law, zeta0, loads, support)
+    sol, amp = runs[1e-10]
+    zeta = law.damping_ratio(f, 2 * amp / c.diameter_m, t)
+    again = batch.solve_grid(c, t, ev.positions, ev.damper_nodes, blocks, 2 * np.pi * f,
+                             2 * zeta, loads, support)
+    np.testing.assert_allclose(again.antinode_amplitude(False), amp, rtol=1e-9, atol=0)
+    assert np.abs(again.nodal - sol.nodal).max() <= 1e-9 * np.abs(sol.nodal).max()
+    np.testing.assert_allclose(runs[0.0][1], amp, rtol=1e-9, atol=0)
+    assert solves[1e-10] < 0.9 * solves[0.0]
+
+
 @pytest.mark.parametrize("loss", [1e-4, 0.012, 0.2])
 def test_grid_pass_exact_amplitude_equals_the_array_search(loss):
     """The grid pass's exact antinode amplitude (the peak refinement's, compiled) against the
