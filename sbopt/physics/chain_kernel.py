@@ -833,8 +833,8 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
     n_f = omega.shape[0]
     n = n_seg + 1
     nw, sw, sf, cand = _work(n_seg)
-    p_nodal = np.empty((n, 2), np.complex128)  # the last solve's nodal values and curvatures
-    p_c = np.empty(2, np.complex128)
+    p_nodal = np.empty((n, 2), np.complex128)  # the last solve's nodal values,
+    p_c = np.empty(2, np.complex128)  # end curvatures (and p_amp its amplitude bound)
     p_amp = 0.0
     for b in range(n_b):
         bb = b if blocks.shape[0] > 1 else 0
@@ -887,7 +887,7 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                         slope = 1.0
                         has_slope = True
                 new = g if not has_slope else x - r / min(max(slope, 0.2), 5.0)
-                if has_prev and abs((new - x) * (new - px)) <= lin_tol:
+                if has_prev and abs(x - px) > 1e-13 and abs((new - x) * (new - px)) <= lin_tol:
                     # the next iterate is so close that every output there is the line
                     # through this solve and the last one, to (new - x)(new - px) times their
                     # second derivative in ln zeta: take it without a solve if its residual

@@ -23,7 +23,7 @@ import numpy as np
 from sbopt.physics.beam import (clamped_clamped_count, segment_field, segment_square_integral,
                                 segment_stiffness, wavenumbers)
 
-__all__ = ["DamperArm", "DoubleBeamDamper", "LumpedDamper", "Damper"]
+__all__ = ["DamperArm", "DoubleBeamDamper", "LumpedDamper", "Damper", "turned_round"]
 
 
 def _negative_count_sym2(a):
@@ -243,6 +243,16 @@ class LumpedDamper:
 
 
 Damper = DoubleBeamDamper | LumpedDamper
+
+
+def turned_round(clamp_stiffness):
+    """The ``(..., 2, 2)`` clamp stiffness of the same damper turned round (placed at the other
+    end, its inboard arm towards the other side): theta changes sign, so it is S K S with
+    S = diag(1, -1), the coupling terms negated (a new array)."""
+    k = np.array(clamp_stiffness, copy=True)
+    k[..., 0, 1] *= -1.0
+    k[..., 1, 0] *= -1.0
+    return k
 
 
 def distinct_frequencies(frequency_hz, rel: float = 1e-4) -> np.ndarray:

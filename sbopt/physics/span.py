@@ -20,7 +20,7 @@ import numpy as np
 from sbopt.physics.batch import assemble
 from sbopt.physics.beam import clamped_clamped_count, wavenumbers
 from sbopt.physics.conductor import Conductor
-from sbopt.physics.dampers import Damper
+from sbopt.physics.dampers import Damper, turned_round
 from sbopt.physics.damping import ConstantDamping, DampingLaw
 
 __all__ = ["Span", "Layout", "support_label", "support_stiffness", "SUPPORTS", "layout", "global_stiffness", "damper_blocks", "eigenvalue_count"]
@@ -136,10 +136,8 @@ def damper_blocks(span: Span, omega, undamped=False):
         same = [(s, k) for m, s, k in done if m == model]
         if same and same[0][0] == sign:
             k = same[0][1]
-        elif same:  # the same damper turned round: its mirror image, S K S, S = diag(1, -1)
-            k = same[0][1].copy()
-            k[..., 0, 1] *= -1.0
-            k[..., 1, 0] *= -1.0
+        elif same:  # the same damper turned round: its mirror image
+            k = turned_round(same[0][1])
         else:
             k = d.clamp_stiffness(omega, sign, undamped=undamped)
         done.append((model, sign, k))

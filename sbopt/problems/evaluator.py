@@ -20,7 +20,7 @@ import numpy as np
 
 from sbopt.physics import batch as _batch
 from sbopt.physics import strain as _strain
-from sbopt.physics.dampers import LumpedDamper
+from sbopt.physics.dampers import LumpedDamper, turned_round
 from sbopt.problems.placement import (Layouts, NaNObjectiveError, PlacementProblem, flipped,
                                       split_metric)
 
@@ -137,13 +137,7 @@ class _Evaluator:
         # a damper at end B is the mirror image of the same damper at end A: theta changes
         # sign, so its stiffness is S K S with S = diag(1, -1) (half the damper solves)
         at_a = [d.clamp_stiffness(omega, s) for d, s in self.variants[0::2]]
-        per_variant = []
-        for k in at_a:
-            mirrored = k.copy()
-            mirrored[..., 0, 1] *= -1.0
-            mirrored[..., 1, 0] *= -1.0
-            per_variant += [k, mirrored]
-        per_variant = np.stack(per_variant, axis=-3)
+        per_variant = np.stack([v for k in at_a for v in (k, turned_round(k))], axis=-3)
         b, f = self.variant.shape[0], per_variant.shape[1]
         cols = np.arange(f)[None, :, None]
         variant = self.variant[:, None, :]
