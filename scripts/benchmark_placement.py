@@ -11,7 +11,8 @@ point-force evaluation of the same layouts in this run, and its NSGA-II wall tim
 With ``--baseline REF`` (a git revision) it instead times the batched evaluation of the same
 layouts by this tree and by REF (exported to a temporary folder and imported in a subprocess),
 alternately, in one run, and prints each throughput and the ratio: point force with constant
-damping and with the thesis's Eq 2.8, and the coupled EBM.
+damping and with the thesis's Eq 2.8 (each code on its own default grid), and the coupled EBM;
+then, for each code, what Eq 2.8 costs against constant damping.
 
 Usage: python scripts/benchmark_placement.py [--jobs 2] [--generations 100] [--population 100]
        [--skip-point-force-nsga]
@@ -92,6 +93,10 @@ def baseline(ref: str, repeat: int):
         new = max(r[case] for r in rows["this tree"])
         old = max(r[case] for r in rows[ref])
         print(f"  {case:28s} {new:8.2f}  vs {old:8.2f}   ratio {new / old:5.2f}x")
+    for label, rs in (("this tree", rows["this tree"]), (ref, rows[ref])):
+        cost = max(r[CASES[0]] for r in rs) / max(r[CASES[1]] for r in rs)
+        print(f"  Eq 2.8 costs {cost:5.2f}x the constant-damping evaluation ({label}; "
+              "issue 16: at most 3x)")
 
 
 def main(argv=None):

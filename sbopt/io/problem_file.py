@@ -34,7 +34,8 @@ Schema (a contract: extend, never rename)::
                                           "fymax", "solid-beam", "legacy-thesis"),
                                           strain_convention = "zero-to-peak" (default) |
                                           "peak-to-peak" (of strain metrics and their limits),
-                                          grid_factor, peaks_refined
+                                          grid_factor, grid_amplitude ("resonance" or a
+                                          peak-to-peak amplitude over D), peaks_refined
     [constraints]                         metric = upper limit, ...; damper_rated_power (W)
                                           with damper_power_safety_factor (default 1.5):
                                           max_damper_power_w <= rated / factor
@@ -207,6 +208,20 @@ def _bounded(r: _Reader, data, key, path, default, lo, hi, what):
     if not lo <= v <= hi:
         r.fail(f"{path}{key}", f"{what} must lie in [{lo:g}, {hi:g}], got {v:g}")
     return v
+
+
+def _grid_amplitude(r: _Reader, o) -> float | str:
+    """objectives.grid_amplitude: "resonance" (default) or a peak-to-peak amplitude over D."""
+    v = o.get("grid_amplitude", "resonance")
+    if v == "resonance":
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        r.fail("objectives.grid_amplitude", f'must be "resonance" or a number (peak-to-peak '
+               f"amplitude over D, e.g. 0.01), got {v!r}")
+    if not 1e-4 <= v <= 10.0:
+        r.fail("objectives.grid_amplitude", f"the peak-to-peak amplitude over D must lie in "
+               f"[0.0001, 10], got {v:g}")
+    return float(v)
 
 
 def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) -> ProblemFile:
@@ -432,7 +447,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
 
     o = r.table(data, "objectives", "", required=False)
     r.keys(o, "objectives.", {"minimise", "strain_method", "strain_convention", "grid_factor",
-                              "peaks_refined"})
+                              "grid_amplitude", "peaks_refined"})
     names = o.get("minimise", ["max_clamp_strain_microstrain"])
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         r.fail("objectives.minimise", "must be a non-empty list of metric names")
@@ -473,6 +488,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         strain_method=method, strain_convention=convention,
         grid_factor=_bounded(r, o, "grid_factor", "objectives.", 0.5, 0.02, 5.0,
                              "the grid spacing in damping bandwidths"),
+        grid_amplitude=_grid_amplitude(r, o),
         peaks_refined=_int(r, o, "peaks_refined", "objectives.", 3, maximum=20),
         name=str(data.get("name", Path(source).stem)), fatigue=fatigue,
         uncertainty=uncertainty, damper_rated_power_w=rated, damper_power_safety_factor=sf)

@@ -18,6 +18,7 @@ import numpy as np
 
 from sbopt.physics.aeolian import (loop_length_string_m, loop_length_taut_beam_m,
                                    strouhal_frequency_hz)
+from sbopt.physics import resonance
 from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.damping import ConstantDamping, DampingLaw
 from sbopt.physics.span import Span
@@ -131,6 +132,11 @@ class PlacementProblem:
     "zero-to-peak" (default) or "peak-to-peak": the convention of every strain metric and so of
     the limits given for them.
     grid_factor: log-grid spacing as a fraction of the damping bandwidth (zeta f).
+    grid_amplitude: for an amplitude-dependent damping law, the amplitude whose bandwidth the
+    grid follows: "resonance" (default: the amplitude a mode of the bare span reaches at
+    resonance under the problem's force, :mod:`sbopt.physics.resonance`, whose bandwidth no
+    layout's peak of that mode undercuts) or a number, the peak-to-peak amplitude over D at
+    every frequency (0.01: the small-amplitude grid of earlier releases).
     """
 
     span: Span
@@ -143,6 +149,7 @@ class PlacementProblem:
     strain_method: str = "outer-wire"
     strain_convention: str = "zero-to-peak"
     grid_factor: float = 0.5
+    grid_amplitude: float | str = "resonance"
     peaks_refined: int = 3
     name: str = "problem"
     fatigue: Fatigue | None = None
@@ -169,7 +176,8 @@ class PlacementProblem:
 
         Forced excitations: a log grid with ratio ``1 + factor * zeta`` (the damping
         bandwidth: resonance peaks are that narrow), zeta the conductor's damping ratio at
-        each frequency (at a small amplitude, 0.01 D, for amplitude-dependent laws). The EBM: a linear grid with spacing
+        each frequency (for amplitude-dependent laws at :meth:`grid_amplitude_pp_over_d`). The
+        EBM: a linear grid with spacing
         ``factor`` times the span's mode spacing ``sqrt(T/m) / (2 L)`` (its results follow the
         span's resonances, not a damping bandwidth).
         """
@@ -183,17 +191,18 @@ class PlacementProblem:
             return np.linspace(lo, hi, n)
         law = self.excitation.damping
         probe = np.geomspace(lo, hi, 512)
-        zeta = np.maximum(law.damping_ratio(probe, np.full(probe.shape, 0.01),
-                                            self.span.tension_n), 1e-4)
+        y = (self.grid_amplitude_pp_over_d(probe) if law.amplitude_dependent
+             else np.full(probe.shape, 0.01))
+        zeta = np.maximum(law.damping_ratio(probe, y, self.span.tension_n), 1e-4)
         zeta = np.broadcast_to(zeta, probe.shape)
         if np.ptp(zeta) <= 1e-12 * zeta.max():  # a constant ratio: the uniform log grid
             step = np.log1p(factor * float(zeta.min()))
             n = max(16, int(np.ceil(np.log(hi / lo) / step)) + 1)
             return np.geomspace(lo, hi, n)
-        # a ratio that varies over the band (amplitude- and frequency-dependent laws, at a
-        # small amplitude, 0.01 D peak-to-peak): the local step is factor times the local
-        # bandwidth zeta(f), so every peak is resolved as finely as on the uniform grid of
-        # the smallest ratio, with far fewer points where the ratio is larger
+        # a ratio that varies over the band (amplitude- and frequency-dependent laws, at the
+        # grid amplitude): the local step is factor times the local bandwidth zeta(f), so
+        # every peak is resolved as finely as on the uniform grid of the smallest ratio, with
+        # far fewer points where the ratio is larger
         steps = np.log1p(factor * zeta)
         x = np.log(probe)
         count = np.concatenate([[0.0], np.cumsum(np.diff(x) * 0.5 * (1 / steps[1:]
@@ -202,6 +211,30 @@ class PlacementProblem:
         grid = np.exp(np.interp(np.linspace(0.0, count[-1], n), count, x))
         grid[0], grid[-1] = lo, hi
         return grid
+
+    def grid_amplitude_pp_over_d(self, frequency_hz) -> np.ndarray:
+        """The amplitude (peak-to-peak over D) whose damping bandwidth the forced grid
+        follows at frequency_hz (Hz): ``grid_amplitude``, or with "resonance" twice the
+        resonant antinode amplitude of :func:`sbopt.physics.resonance.resonant_amplitude_m`
+        for the modes the force drives hardest (a point force at their antinodes; a uniform
+        load on the odd modes)."""
+        f = np.asarray(frequency_hz, dtype=float)
+        if self.grid_amplitude != "resonance":
+            return np.full(f.shape, float(self.grid_amplitude))
+        span, ex = self.span, self.excitation
+        c = span.conductor
+        if ex.kind == "point-force":
+            force = resonance.point_force_modal_force_n(ex.amplitude_n, f)
+        else:
+            q = ex.amplitude_n_per_m
+            if q is None:  # the wind lift at the Strouhal speed of each frequency
+                v = f * c.diameter_m / self.wind.strouhal_number
+                q = 0.5 * ex.air_density_kg_m3 * v**2 * c.diameter_m * ex.lift_coefficient
+            force = resonance.uniform_load_modal_force_n(q, f, span.tension_n, c,
+                                                         span.length_m)
+        a = resonance.resonant_amplitude_m(ex.damping, f, force, c, span.tension_n,
+                                           span.length_m)
+        return 2.0 * a / c.diameter_m
 
     @property
     def force_position_m(self) -> float:

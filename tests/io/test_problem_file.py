@@ -83,6 +83,10 @@ BAD = [
      "one of"),
     (lambda d: d.update(uncertainty={"supports": ["hinged"]}), "uncertainty.supports",
      '"pinned", "clamped"'),
+    (lambda d: d["objectives"].update(grid_amplitude="large"), "objectives.grid_amplitude",
+     '"resonance" or a number'),
+    (lambda d: d["objectives"].update(grid_amplitude=50.0), "objectives.grid_amplitude",
+     "[0.0001, 10]"),
 ]
 
 
@@ -93,6 +97,14 @@ def test_bad_problem_names_the_field(mutate, field, text):
     with pytest.raises(SpanFileError) as err:
         parse(data)
     assert err.value.field == field and text in str(err.value)
+
+
+def test_grid_amplitude_defaults_to_the_resonance():
+    """objectives.grid_amplitude: "resonance" (default) or a peak-to-peak amplitude over D."""
+    assert parse(base()).problem.grid_amplitude == "resonance"
+    data = base()
+    data["objectives"]["grid_amplitude"] = 0.01
+    assert parse(data).problem.grid_amplitude == 0.01
 
 
 def test_strain_keys_supports_and_a_count_range_from_zero():

@@ -474,28 +474,45 @@ def test_amplitude_dependent_damping_matches_the_single_span_fixed_point():
 
 
 def test_amplitude_dependent_grid_follows_the_local_bandwidth():
-    """Issue 16: with Eq 2.8 the grid's step is grid_factor times the local damping ratio, not
-    the band's smallest one everywhere: about 3x fewer frequencies on the 366 m span, and the
-    worst case still does not depend on the grid (4x finer: under 1 %; the uniform grid of the
-    smallest ratio: under 0.1 %). A constant ratio keeps the uniform log grid exactly."""
+    """Issue 16: with Eq 2.8 the grid's step is grid_factor times the local damping ratio at
+    the grid amplitude, not the band's smallest ratio everywhere. By default that amplitude is
+    the bare span's resonant amplitude under the problem's force (the narrowest peak a layout
+    can have): on the 366 m span with the thesis's 370.9 N, under 0.3x the frequencies of the
+    grid at 0.01 D peak-to-peak (the grid of earlier releases, still there as
+    grid_amplitude = 0.01). The worst case agrees with that small-amplitude grid refined 4x to 2e-3 (its own
+    distance from it: 5e-4), and the small-amplitude grid with the uniform grid of its
+    smallest ratio to 1e-3. A constant ratio keeps the uniform log grid exactly."""
     law = ThesisSelfDamping()
     p = problem(SPAN_366, 370.9, excitation=Excitation(amplitude_n=370.9, damping=law),
                 objectives=("max_clamp_strain_microstrain", "max_amplitude_over_diameter"))
-    grid = p.frequency_grid_hz()
+    small = dataclasses.replace(p, grid_amplitude=0.01)
     lo, hi = p.band_hz()
-    zeta = law.damping_ratio(grid, np.full(grid.shape, 0.01), p.span.tension_n)
-    ratio = np.diff(np.log(grid))
-    assert np.all(ratio <= np.log1p(p.grid_factor * np.maximum(zeta[:-1], zeta[1:])) * 1.02)
+    for q in (p, small):
+        grid = q.frequency_grid_hz()
+        zeta = law.damping_ratio(grid, q.grid_amplitude_pp_over_d(grid), p.span.tension_n)
+        ratio = np.diff(np.log(grid))
+        assert np.all(ratio <= np.log1p(q.grid_factor * np.maximum(zeta[:-1], zeta[1:])) * 1.02)
+        assert grid[0] == lo and grid[-1] == hi
+    # the resonant amplitude: 2 A / D, A from zeta(A) A = F / (m L omega^2) (a power law)
+    c = p.span.conductor
+    f = np.array([lo, hi])
+    k = law.damping_ratio(f, np.ones(2), p.span.tension_n)
+    a = (370.9 / (c.mass_per_length_kg_m * p.span.length_m * (2 * np.pi * f) ** 2)
+         / (k * (2 / c.diameter_m) ** law.beta)) ** (1 / (1 + law.beta))
+    np.testing.assert_allclose(p.grid_amplitude_pp_over_d(f), 2 * a / c.diameter_m, rtol=1e-9)
+    assert p.frequency_grid_hz().size < 0.3 * small.frequency_grid_hz().size
+    zeta = law.damping_ratio(small.frequency_grid_hz(), 0.01, p.span.tension_n)
     uniform = np.geomspace(lo, hi, int(np.ceil(np.log(hi / lo) / np.log1p(
         p.grid_factor * zeta.min()))) + 1)
-    assert grid.size < uniform.size / 2.5
     lay = random_layouts(p, 12)
     base = evaluate_layouts(p, lay)
-    fine = evaluate_layouts(p, lay, grid_hz=p.frequency_grid_hz(p.grid_factor / 4))
-    flat = evaluate_layouts(p, lay, grid_hz=uniform)
+    old = evaluate_layouts(small, lay)
+    fine = evaluate_layouts(small, lay, grid_hz=small.frequency_grid_hz(p.grid_factor / 4))
+    flat = evaluate_layouts(small, lay, grid_hz=uniform)
     for name in p.objectives:
-        assert np.max(np.abs(fine[name] / base[name] - 1)) < 0.01, name
-        assert np.max(np.abs(flat[name] / base[name] - 1)) < 1e-3, name
+        assert np.max(np.abs(base[name] / fine[name] - 1)) < 2e-3, name
+        assert np.max(np.abs(old[name] / fine[name] - 1)) < 1e-3, name
+        assert np.max(np.abs(flat[name] / old[name] - 1)) < 1e-3, name
     c = problem(SPAN_366, 370.9)
     lo, hi = c.band_hz()
     g = c.frequency_grid_hz()
