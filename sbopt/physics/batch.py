@@ -508,30 +508,41 @@ def power_law_in_amplitude(law, frequency_hz, tension_n):
 
 def solve_grid_fixed_point(conductor: Conductor, tension_n: float, positions_m, damper_nodes,
                            damper_blocks, frequency_hz, law, zeta0, point_loads=(),
-                           support_stiffness=0.0, tol=1e-10, max_iter=60):
-    """The amplitude-dependent self-damping fixed point per layout and frequency, compiled
-    (:func:`sbopt.physics.chain_kernel.fixed_point_pass`), on the amplitude's lower bound:
+                           support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False):
+    """The amplitude-dependent self-damping fixed point per layout and frequency, compiled:
     ``(GridSolution, amplitude m)``, or None when the law is not a power law in amplitude.
-    frequency_hz ``(1, F)`` shared by the batch; zeta0 ``(B or 1, F)`` the start. Raises
-    FloatingPointError where a point does not converge."""
-    from sbopt.physics.chain_kernel import fixed_point_pass
+    exact=False (:func:`sbopt.physics.chain_kernel.fixed_point_pass`): on the amplitude's
+    lower bound, frequency_hz ``(1, F)`` shared by the batch, ascending. exact=True
+    (:func:`sbopt.physics.chain_kernel.fixed_point_exact_pass`): on the exact antinode
+    amplitude, frequency_hz ``(B or 1, F)`` per layout, damper_blocks at those frequencies.
+    zeta0 ``(B or 1, F)`` the start. Raises FloatingPointError where a point does not
+    converge."""
+    from sbopt.physics.chain_kernel import fixed_point_exact_pass, fixed_point_pass
 
     f = np.asarray(frequency_hz, dtype=float)
-    if f.ndim != 2 or f.shape[0] != 1:
+    if f.ndim != 2 or (f.shape[0] != 1 and not exact):
         return None
     pl = power_law_in_amplitude(law, f, tension_n)
     if pl is None:
         return None
     positions_m = np.asarray(positions_m, dtype=float)
     b, n = positions_m.shape
-    out = fixed_point_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f[0], tension_n,
-                           conductor.bending_stiffness_n_m2, conductor.mass_per_length_kg_m,
-                           pl[0], pl[1], conductor.diameter_m, np.log(zeta0), damper_nodes,
-                           damper_blocks, _grid_load(b, n, point_loads), support_stiffness, tol,
-                           max_iter)
+    args = (conductor.bending_stiffness_n_m2, conductor.mass_per_length_kg_m)
+    load = _grid_load(b, n, point_loads)
+    if exact:
+        out = fixed_point_exact_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f, tension_n,
+                                     *args, pl[0].reshape(f.shape), pl[1],
+                                     conductor.diameter_m, np.log(zeta0), damper_nodes,
+                                     damper_blocks, load, support_stiffness, tol, max_iter)
+    else:
+        out = fixed_point_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f[0], tension_n,
+                               *args, pl[0], pl[1], conductor.diameter_m, np.log(zeta0),
+                               damper_nodes, damper_blocks, load, support_stiffness, tol,
+                               max_iter)
     if np.any(out["iterations"] < 0):
         raise FloatingPointError("self-damping fixed point did not converge")
     sol = GridSolution(out["nodal"], None, out["alpha"], out["beta"], out["ei"],
                        np.diff(positions_m, axis=-1), np.zeros((1, 1)), None, out["curv"],
-                       out["famp"], loop_slope=out["loop"])
+                       out["famp"], loop_slope=out["loop"],
+                       exact_mask=np.ones(f.shape[1], bool) if exact else None)
     return sol, out["famp"]

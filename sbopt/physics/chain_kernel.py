@@ -670,27 +670,33 @@ def _search_one(al, be, cc, sh, as_, bs_, aa_, ba_, off, lo, hi, xs, k, aw, est,
                 dup = True  # the same start polishes to the same point
         if dup:
             continue
-        x = xt[q]
-        settled = False
-        for _ in range(n_steps):
-            w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, 3)
-            best = max(best, abs(w))
-            g1 = (w.conjugate() * w1).real
-            g2 = abs(w1) ** 2 + (w.conjugate() * w2).real
-            step = -g1 / g2 if g2 < 0.0 else 0.0
-            if math.isnan(step):
-                step = 0.0
-            step = min(max(step, -cap), cap)
-            new = min(max(x + step, lo), hi)
-            moved = abs(new - x)
-            x = new
-            if moved <= 1e-13 * cap:  # converged: the rest of the steps stay here
-                settled = True
-                break
-        if not settled:
-            best = max(best, abs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_,
-                                         off, x, 1)[0]))
+        best = _polish(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, xt[q], lo, hi,
+                       cap, n_steps, best)
     return best
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _polish(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, lo, hi, cap, n_steps,
+            best):
+    """max(best, |w + off| along up to n_steps safeguarded Newton steps on Re(conj(w) w') = 0
+    from x (m from the segment's centre, kept in [lo, hi], each step at most cap m and taken
+    only where |w|^2 is concave), and at the last point if it has not settled."""
+    for _ in range(n_steps):
+        w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, 3)
+        best = max(best, abs(w))
+        g1 = (w.conjugate() * w1).real
+        g2 = abs(w1) ** 2 + (w.conjugate() * w2).real
+        step = -g1 / g2 if g2 < 0.0 else 0.0
+        if math.isnan(step):
+            step = 0.0
+        step = min(max(step, -cap), cap)
+        new = min(max(x + step, lo), hi)
+        moved = abs(new - x)
+        x = new
+        if moved <= 1e-13 * cap:  # converged: the rest of the steps stay here
+            return best
+    return max(best, abs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x,
+                                 1)[0]))
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -923,6 +929,171 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
             alpha_out[b, f], beta_out[b, f], ei_out[b, f], x_out[b, f] = al, be, eic, x
             loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
             loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
+    """A lower bound on the antinode amplitude (m) of the point :func:`_point` last solved
+    (with the amplitude): the largest nodal |w| and |w| at each segment's two touching points
+    (where the circular waves align, next to each end), each polished by Newton steps to its
+    local maximum (:func:`_polish`). Cheap, and equal to the exact amplitude wherever the
+    largest local maximum of |w| is one of these, as it is at a resonance; the exact search
+    (:func:`_exact_amplitude`) certifies it."""
+    n_seg = lengths.shape[1]
+    ar = al.real
+    period = math.pi / ar
+    best = 0.0
+    for i in range(n_seg + 1):
+        best = max(best, abs(nw[i, 10]))
+    for s in range(n_seg):
+        c = 0.5 * lengths[b, s]
+        a_s, b_s, a_a, b_a = sw[s, 10], sw[s, 11], sw[s, 12], sw[s, 13]
+        sh = sf[s, 0]
+        cp = 0.5 * (a_s - 1j * a_a)
+        cm = 0.5 * (a_s + 1j * a_a)
+        rel = cm * cp.conjugate()
+        xi0 = math.atan2(rel.imag, rel.real) / (2.0 * ar)
+        e2bc = cmath.exp(-2.0 * be * c)
+        iden = 1.0 / (1.0 + e2bc)
+        e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
+        cap = min(2.0 * c, period) / 8.0
+        for side in range(2):
+            if side == 0:
+                u = xi0 + c
+                tt = -c + (u - math.floor(u / period) * period)
+            else:
+                u = c - xi0
+                tt = c - (u - math.floor(u / period) * period)
+            tt = min(max(tt, -c), c)
+            best = _polish(al, be, c, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, 0j, tt, -c, c,
+                           cap, n_steps, best)
+    return best
+
+
+@njit(cache=True, fastmath=_FAST)
+def _fixed_point_exact_pass(lengths, omega, tension, bending, mass, log_k, exponent, diameter,
+                            x0, nodes, blocks, load, support, tol, max_iter, search, nodal,
+                            curv, famp, alpha_out, beta_out, ei_out, x_out, iterations,
+                            exact_solves, loop_out):
+    n_b, n_seg = lengths.shape
+    n_p = omega.shape[1]
+    n = n_seg + 1
+    nw, sw, sf, cand = _work(n_seg)
+    n_starts, n_steps, n_bl = int(search[0]), int(search[1]), int(search[2])
+    work = _search_work(128, n_starts)
+    for b in range(n_b):
+        bw = b if omega.shape[0] > 1 else 0
+        bb = b if blocks.shape[0] > 1 else 0
+        bl = b if load.shape[0] > 1 else 0
+        bx = b if x0.shape[0] > 1 else 0
+        for f in range(n_p):
+            fb = f if blocks.shape[1] > 1 else 0
+            fl = f if load.shape[1] > 1 else 0
+            mw2 = mass * omega[bw, f] ** 2
+            lk = log_k[bw, f]
+            x = x0[bx, f]
+            px = pr = 0.0
+            has_prev = False
+            slope, has_slope = 0.0, False
+            certified = False  # False: on the polished touching points; True: exact searches
+            al = be = eic = 0j
+            c0 = c1 = 0j
+            amp = 0.0
+            it = 0
+            n_exact = 0
+            converged = False
+            while it < max_iter:
+                it += 1
+                eta = 2.0 * math.exp(x)
+                eic = bending * complex(1.0, eta)
+                al, be = _wavenumbers(tension * complex(1.0, eta), eic, mw2)
+                c0, c1, bound = _point(lengths, b, al, be, eic, nodes, blocks, bb, fb, load,
+                                       bl, fl, support, nw, sw, sf, cand)
+                amp = max(bound, _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps))
+                if certified:
+                    amp = _exact_amplitude(lengths, b, al, be, sw, sf, amp, work, n_starts,
+                                           n_steps, n_bl, search[3])
+                    n_exact += 1
+                g = lk + exponent * math.log(max(2.0 * amp / diameter, 1e-12))
+                r = x - g
+                if abs(r) <= tol and not certified:
+                    # the exact search at this very solve: done if nothing beats the polished
+                    # touching points, else on exact searches from here
+                    top = _exact_amplitude(lengths, b, al, be, sw, sf, amp, work, n_starts,
+                                           n_steps, n_bl, search[3])
+                    n_exact += 1
+                    certified = True
+                    if top <= amp * (1.0 + 1e-13):
+                        converged = True
+                        break
+                    amp = top
+                    g = lk + exponent * math.log(max(2.0 * amp / diameter, 1e-12))
+                    r = x - g
+                    has_prev = False  # another function from here (the slope still holds)
+                if abs(r) <= tol:
+                    converged = True
+                    break
+                if has_prev:
+                    dx = x - px
+                    if abs(dx) > 1e-13:
+                        slope = (r - pr) / dx
+                        has_slope = True
+                    elif not has_slope:
+                        slope = 1.0
+                        has_slope = True
+                new = g if not has_slope else x - r / min(max(slope, 0.2), 5.0)
+                px, pr, has_prev = x, r, True
+                x = new
+            iterations[b, f] = it if converged else -1
+            exact_solves[b, f] = n_exact
+            for i in range(n):
+                nodal[b, f, 2 * i] = nw[i, 10]
+                nodal[b, f, 2 * i + 1] = nw[i, 11]
+            curv[b, f, 0] = c0
+            curv[b, f, 1] = c1
+            famp[b, f] = amp
+            alpha_out[b, f], beta_out[b, f], ei_out[b, f], x_out[b, f] = al, be, eic, x
+            loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
+            loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
+
+
+def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,
+                           mass_per_length_kg_m, log_k, exponent, diameter_m, log_zeta0,
+                           damper_nodes, damper_blocks, load, support_stiffness, tol, max_iter):
+    """:func:`fixed_point_pass` on the exact antinode amplitude (the largest |w(x)|, as
+    :func:`sbopt.physics.beam.span_max_abs`), at per-layout frequencies: each point iterates
+    on the cheap polished touching points (:func:`_touching_polished`) to |residual| <= tol,
+    then runs the exact search once at that solve; where the search finds nothing larger the
+    point is done (the amplitude is then exact at the fixed point), else it goes on with an
+    exact search at every step. omega ``(B or 1, P)`` rad/s; log_k ``(B or 1, P)``;
+    log_zeta0 ``(B or 1, P)``; damper_blocks ``(B or 1, P, nd, 2, 2)``. Returns the arrays of
+    :func:`fixed_point_pass` (famp the exact amplitude) and ``exact_solves`` per point."""
+    from sbopt.physics.beam import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
+
+    lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
+    b, n_seg = lengths.shape
+    omega = np.ascontiguousarray(np.atleast_2d(omega), dtype=np.float64)
+    f = omega.shape[1]
+    nodes = np.ascontiguousarray(np.asarray(damper_nodes, dtype=np.int64).reshape(b, -1))
+    blocks = np.ascontiguousarray(damper_blocks, dtype=np.complex128)
+    if nodes.shape[1] == 0:
+        blocks = np.zeros((1, 1, 0, 2, 2), np.complex128)
+    load = np.ascontiguousarray(load, dtype=np.complex128)
+    x0 = np.ascontiguousarray(np.atleast_2d(log_zeta0), dtype=np.float64)
+    log_k = np.ascontiguousarray(np.atleast_2d(log_k), dtype=np.float64)
+    out = dict(nodal=np.empty((b, f, 2 * (n_seg + 1)), np.complex128),
+               curv=np.empty((b, f, 2), np.complex128), famp=np.empty((b, f)),
+               alpha=np.empty((b, f), np.complex128), beta=np.empty((b, f), np.complex128),
+               ei=np.empty((b, f), np.complex128), x=np.empty((b, f)),
+               iterations=np.empty((b, f), np.int64), exact_solves=np.empty((b, f), np.int64),
+               loop=np.empty((b, f, 2)))
+    search = np.array([_STARTS, _NEWTON_STEPS, _BL_POINTS, _CERTIFY_RTOL], np.float64)
+    _fixed_point_exact_pass(lengths, omega, float(tension_n), float(bending_stiffness_n_m2),
+                            float(mass_per_length_kg_m), log_k, float(exponent),
+                            float(diameter_m), x0, nodes, blocks, load,
+                            float(support_stiffness), float(tol), int(max_iter), search,
+                            *out.values())
+    return out
 
 
 def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_per_length_kg_m,

@@ -322,6 +322,13 @@ class _Evaluator:
             fast = _batch.solve_grid_fixed_point(c, span.tension_n, self.positions,
                                                  self.damper_nodes, blocks, f_hz, law, zeta,
                                                  points, k_support)
+        elif law.amplitude_dependent and grid_ok:
+            # the same on the exact amplitude, at every column (the damping follows the true
+            # antinode amplitude wherever the amplitude must be exact)
+            fast = _batch.solve_grid_fixed_point(c, span.tension_n, self.positions,
+                                                 self.damper_nodes, blocks, f_hz, law, zeta,
+                                                 points, k_support, tol=0.1 * FIXED_POINT_TOL,
+                                                 exact=True)
         if fast is not None:
             sol, amp = fast
         elif law.amplitude_dependent:

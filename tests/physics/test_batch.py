@@ -90,6 +90,8 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
                      mass_shift, nodal_load, method="dense")
 
     monkeypatch.setattr(batch, "solve_grid", dense_grid)
+    # Eq 2.8: the evaluator's own secant iteration on the dense solves, not the compiled one
+    monkeypatch.setattr(batch, "solve_grid_fixed_point", lambda *a, **k: None)
     monkeypatch.setattr(ebm_coupled, "_ARRAY_NEWTON", True)
     monkeypatch.setattr(ebm_coupled, "_COMPILED_BALANCE", False)
     monkeypatch.setattr(ebm_coupled, "_characteristic",
@@ -221,6 +223,54 @@ def test_compiled_self_damping_fixed_point_is_its_fixed_point(support, monkeypat
     assert np.abs(again.nodal - sol.nodal).max() <= 1e-9 * np.abs(sol.nodal).max()
     np.testing.assert_allclose(runs[0.0][1], amp, rtol=1e-9, atol=0)
     assert solves[1e-10] < 0.9 * solves[0.0]
+
+
+@pytest.mark.parametrize("support", [0.0, np.inf, 3000.0], ids=["pinned", "clamped", "elastic"])
+def test_compiled_exact_self_damping_fixed_point(support, monkeypatch):
+    """The compiled Eq 2.8 fixed point on the exact antinode amplitude (the peak refinement's,
+    chain_kernel.fixed_point_exact_pass) against the secant iteration of the evaluator on the
+    array code's solve and exact search (evaluator._damping_fixed_point): amplitude, nodal
+    solution and damping ratio to 1e-8, at random per-layout frequencies over the band of
+    the 366 m span. The compiled pass iterates on the polished touching points and certifies
+    by one exact search; off resonance the largest |w| is often elsewhere and the exact search
+    takes over, as it must for some points here."""
+    import sbopt.physics.chain_kernel as ck
+    from sbopt.problems.evaluator import _damping_fixed_point
+
+    p, ev, rng = _random_366m_layouts(17, 12)
+    law, c, t = ThesisSelfDamping(), p.span.conductor, p.span.tension_n
+    lo, hi = p.band_hz()
+    f = np.sort(rng.uniform(lo, hi, (12, 30)), axis=1)
+    f[:, :3] = p.frequency_grid_hz()[[40, 200, 400]]  # and a few shared ones
+    omega = 2 * np.pi * f
+    blocks = ev.blocks(omega)
+    loads = [(ev.force_node, 370.9)]
+    zeta0 = law.damping_ratio(f, np.full(f.shape, 0.1), t)
+    passes, exact_solves = ck.fixed_point_exact_pass, []
+
+    def counted(*args):
+        out = passes(*args)
+        exact_solves.append(out["exact_solves"])
+        return out
+
+    monkeypatch.setattr(ck, "fixed_point_exact_pass", counted)
+    sol, amp = batch.solve_grid_fixed_point(c, t, ev.positions, ev.damper_nodes, blocks, f, law,
+                                            zeta0, loads, support, tol=1e-10, exact=True)
+
+    def solve_at(z, use_exact=True, columns=None):
+        return batch.solve(c, t, ev.positions, ev.damper_nodes, blocks, omega, 2 * z, loads,
+                           None, support)
+
+    ref, ref_amp = _damping_fixed_point(solve_at, law, f, zeta0, c.diameter_m, t, True)
+    np.testing.assert_allclose(amp, ref_amp, rtol=1e-8, atol=0)
+    np.testing.assert_allclose(sol.antinode_amplitude(True), ref.antinode_amplitude(True),
+                               rtol=1e-8, atol=0)
+    assert np.abs(sol.nodal - ref.nodal).max() <= 1e-8 * np.abs(ref.nodal).max()
+    np.testing.assert_allclose(sol.ei.imag / sol.ei.real, ref.ei.imag / ref.ei.real, rtol=1e-8)
+    np.testing.assert_allclose(sol.support_loop_slopes_rad, ref.support_loop_slopes_rad,
+                               rtol=1e-8, atol=1e-12 * ref.support_loop_slopes_rad.max())
+    n = exact_solves[0]
+    assert np.all(n >= 1) and 0.02 < np.mean(n > 1) < 0.9
 
 
 @pytest.mark.parametrize("loss", [1e-4, 0.012, 0.2])
