@@ -99,7 +99,8 @@ class HarmonicResponse:
     """Steady harmonic response at each forcing frequency (complex amplitudes, zero-to-peak).
 
     frequency_hz: ``(F,)``. nodal: ``(F, n)`` nodal (w m, theta rad). loss_factor: conductor
-    eta = 2 zeta used at each frequency. iterations / converged: of the damping fixed point.
+    eta = 2 zeta used at each frequency. iterations / converged: of the damping fixed point (its
+    solves per frequency).
     particular: ``(F,)`` constant particular displacement of a distributed load (m; 0 if none).
     """
 
@@ -254,16 +255,50 @@ class HarmonicResponse:
                                         c.diameter_m)
 
 
+def _compiled_fixed_point(span, lay, omega, f_hz, law, forces, tolerance, max_iterations):
+    """The amplitude-dependent damping's fixed point by the compiled secant iteration on the
+    exact antinode amplitude (:func:`sbopt.physics.chain_kernel.fixed_point_exact_pass`), for
+    point forces and a law that is a power law in amplitude: ``(nodal (F, n), zeta (F,),
+    solves per frequency (F,), converged (F,))``, or None where it does not apply."""
+    from sbopt.physics.chain_kernel import fixed_point_exact_pass
+
+    points, q = _split(forces)
+    if q != 0.0:
+        return None
+    pl = _batch.power_law_in_amplitude(law, f_hz, span.tension_n)
+    if pl is None:
+        return None
+    c, w = span.conductor, omega.reshape(1, -1)
+    pos = lay.positions_m[None, :]
+    loads = [(lay.node_of(f.position_m), f.amplitude_n) for f in points]
+    zeta0 = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), span.tension_n)  # Y = 0.1 D
+    out = fixed_point_exact_pass(
+        np.diff(pos, axis=-1), w, span.tension_n, c.bending_stiffness_n_m2,
+        c.mass_per_length_kg_m, pl[0].reshape(w.shape), pl[1], c.diameter_m,
+        np.log(zeta0).reshape(w.shape), np.asarray(lay.damper_nodes, dtype=np.int64)[None, :],
+        damper_blocks(span, w), _batch._grid_load(1, pos.shape[1], loads),
+        span.support_rotational_stiffness_n_m_per_rad, tolerance, max_iterations)
+    it = out["iterations"][0]
+    return out["nodal"][0], np.exp(out["x"][0]), np.where(it > 0, it, max_iterations), it > 0
+
+
 def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | None = None,
                       max_iterations: int = 100, tolerance: float = 1e-8,
-                      require_convergence: bool = True) -> HarmonicResponse:
+                      require_convergence: bool = True,
+                      iteration: str = "secant") -> HarmonicResponse:
     """Exact steady response to harmonic point forces at each frequency.
 
     frequency_hz: forcing frequencies, Hz (> 0). forces: PointForce / DistributedForce or a
     sequence of them (all at the same frequency). damping: conductor damping law (default: the span's).
     tolerance: relative change of zeta that ends the fixed-point iteration.
     require_convergence: raise NonConvergenceError if any frequency did not converge.
+    iteration (amplitude-dependent laws): "secant" (default; compiled, for point forces and a
+    law that is a power law in amplitude, else "plain") or "plain", the plain iteration
+    ``zeta <- law(A(zeta))`` (linear convergence, about 15 steps for Eq 2.8), kept as the
+    independent reference. Both stop within tolerance of the same fixed point.
     """
+    if iteration not in ("secant", "plain"):
+        raise ValueError(f"iteration must be 'secant' or 'plain', got {iteration!r}")
     if isinstance(forces, (PointForce, DistributedForce)):
         forces = (forces,)
     forces = tuple(forces)
@@ -284,6 +319,15 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
         eta = 2.0 * law.damping_ratio(f_hz, np.ones_like(f_hz), t)
         nodal, wp, _ = _solve(span, lay, omega, eta, forces)
         converged = np.ones(f_hz.shape, dtype=bool)
+    elif iteration == "secant" and (fast := _compiled_fixed_point(
+            span, lay, omega, f_hz, law, forces, tolerance, max_iterations)) is not None:
+        nodal, zeta, iters, converged = fast
+        wp = np.zeros(f_hz.shape)
+        eta = 2.0 * zeta
+        if require_convergence and not converged.all():
+            bad = f_hz[~converged]
+            raise NonConvergenceError(f"self-damping fixed point did not converge in "
+                                      f"{max_iterations} iterations at {bad[:5]} Hz")
     else:
         zeta = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), t)  # start at Y = 0.1 D
         nodal = np.empty(f_hz.shape + (lay.n_dofs,), dtype=complex)

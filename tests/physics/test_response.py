@@ -178,6 +178,29 @@ def test_self_damping_fixed_point_converges_and_is_consistent():
     assert np.allclose(rc.nodal[0], r.nodal[i], rtol=1e-9)
 
 
+@pytest.mark.parametrize("support", [0.0, np.inf, 3000.0], ids=["pinned", "clamped", "elastic"])
+@pytest.mark.parametrize("name,force", [("thesis-test-span-27840N", PointForce(13.625, 20.0)),
+                                        ("thesis-366m-two-dampers", PointForce(183.0, 370.9))])
+def test_secant_fixed_point_equals_the_plain_iteration(name, force, support):
+    """Issue 16: the response's compiled secant iteration for Eq 2.8 (on the exact amplitude,
+    certified by one exact search) reaches the fixed point of the plain iteration zeta <-
+    law(A(zeta)) (a separate code path, run to 1e-13) to 1e-9 in zeta and the antinode
+    amplitude, 1e-8 in the nodal solution, in far fewer solves."""
+    span = load_span(PROBLEMS / f"{name}.toml")
+    span = dataclasses.replace(span, support_rotational_stiffness_n_m_per_rad=support)
+    law = ThesisSelfDamping()
+    f = np.geomspace(6.0, 60.0, 150)
+    a = harmonic_response(span, f, force, damping=law, tolerance=1e-11)
+    b = harmonic_response(span, f, force, damping=law, tolerance=1e-13, iteration="plain")
+    assert a.converged.all() and b.converged.all()
+    np.testing.assert_allclose(a.damping_ratio, b.damping_ratio, rtol=1e-9)
+    np.testing.assert_allclose(a.antinode_amplitude_m, b.antinode_amplitude_m, rtol=1e-9)
+    assert np.abs(a.nodal - b.nodal).max() <= 1e-8 * np.abs(b.nodal).max()
+    assert a.iterations.mean() < 0.6 * b.iterations.mean()
+    with pytest.raises(ValueError, match="iteration"):
+        harmonic_response(span, f[:2], force, damping=law, iteration="newton")
+
+
 def test_modal_superposition_converges_to_direct_solution():
     """Thesis modal superposition with proportional (hysteretic) damping converges to the exact
     direct solution as modes are added (thesis Eqs 4.62-4.69, physics notes section 3)."""

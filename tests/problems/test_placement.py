@@ -464,7 +464,8 @@ def test_amplitude_dependent_damping_matches_the_single_span_fixed_point():
     ev = ev_mod._Evaluator(p, lay)
     got = ev.solve(grid[None, :], {"amplitude_over_diameter", "clamp_strain"}, exact=True)
     span = _with_the_layout(TEST_SPAN)
-    r = harmonic_response(span, grid, PointForce(13.625, 20.0), damping=law, tolerance=1e-13)
+    r = harmonic_response(span, grid, PointForce(13.625, 20.0), damping=law, tolerance=1e-13,
+                          iteration="plain")
     amp = r.antinode_amplitude_m / span.conductor.diameter_m
     np.testing.assert_allclose(got["amplitude_over_diameter"][0], amp, rtol=1e-8)
     np.testing.assert_allclose(got["clamp_strain"][0], r.suspension_strain().max(axis=1) * 1e6,
