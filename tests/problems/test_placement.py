@@ -520,6 +520,34 @@ def test_amplitude_dependent_grid_follows_the_local_bandwidth():
     np.testing.assert_array_equal(g, np.geomspace(lo, hi, g.size))
 
 
+def test_resonant_grid_amplitude_of_the_wind_lift():
+    """A distributed wind lift q = rho v^2 D C_L / 2 (v = f D / St) drives odd mode n with
+    2 q L / (n pi), n = 2 L f / c: the grid amplitude is the balance's resonant amplitude for
+    that force (its physics held to the exact span model in tests/physics/test_resonance.py);
+    a number given for grid_amplitude is used as it is. The in-phase lift drives the 366 m span's
+    modes to only 0.0002-0.006 D (zero-to-peak), whose peaks are narrower than at 0.01 D: the
+    grid is finer than the small-amplitude one, as the physics asks."""
+    from sbopt.io.problem_file import load_problem
+    from sbopt.physics.resonance import resonant_amplitude_m
+
+    law = ThesisSelfDamping()
+    p = load_problem(PROBLEMS / "thesis-366m-distributed.toml").problem
+    p = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation, damping=law))
+    c, span = p.span.conductor, p.span
+    f = np.array([7.0, 20.0, 45.0])
+    v = f * c.diameter_m / p.wind.strouhal_number
+    q = 0.5 * 1.225 * v**2 * c.diameter_m * 1.2
+    n = 2 * span.length_m * f / np.sqrt(span.tension_n / c.mass_per_length_kg_m)
+    a = resonant_amplitude_m(law, f, 2 * q * span.length_m / (n * np.pi), c, span.tension_n,
+                             span.length_m)
+    np.testing.assert_allclose(p.grid_amplitude_pp_over_d(f), 2 * a / c.diameter_m, rtol=1e-12)
+    np.testing.assert_array_equal(dataclasses.replace(p, grid_amplitude=0.05)
+                                  .grid_amplitude_pp_over_d(f), 0.05)
+    assert np.all(p.grid_amplitude_pp_over_d(f) < 0.013)
+    assert p.frequency_grid_hz().size > dataclasses.replace(
+        p, grid_amplitude=0.01).frequency_grid_hz().size
+
+
 def test_a_population_of_1000_layouts_stays_under_2_gb(tmp_path):
     """Issue 16: evaluation chunks a large population into batches, so 1000 layouts on the
     366 m problem need far less than 2 GB (peak resident memory of a fresh process)."""
