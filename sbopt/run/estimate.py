@@ -121,5 +121,6 @@ def check_work(est: WorkEstimate, allow_large: bool = False, processes: int = 1)
     if over:
         raise WorkTooLargeError(
             f"the run is too large: {'; '.join(over)} (estimate: {est.describe(processes)}). "
-            "Reduce the population, generations, cases, frequencies (objectives.grid_factor) or "
+            "Reduce the population, generations, cases, frequencies (objectives.grid_factor; "
+            "with an amplitude-dependent damping law, a larger objectives.grid_amplitude) or "
             "the uncertainty set, split the sweep, or pass --allow-large to run it anyway")
