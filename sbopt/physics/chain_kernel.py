@@ -263,13 +263,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         abp, abm = math.sqrt(_abs2(bp)), math.sqrt(_abs2(bm))
         a_e2, a_iden = math.sqrt(_abs2(e2)), math.sqrt(_abs2(iden))
         for side in range(2):
-            if side == 0:
-                u = xi0 + c
-                tt = -c + (u - math.floor(u / period) * period)
-            else:
-                u = c - xi0
-                tt = c - (u - math.floor(u / period) * period)
-            tt = min(max(tt, -c), c)
+            tt = _touching_point(xi0, c, period, side)
             if not abs(tt) < c:
                 continue
             ea = math.exp(-ai * tt)
@@ -310,14 +304,64 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
 
 
 @njit(cache=True, fastmath=_FAST)
+def _pass_work(n_seg, search):
+    """A pass's work arrays (:func:`_work`, then :func:`_search_work`) and its exact search's
+    settings (starts, Newton steps, boundary-layer points) from ``search``."""
+    nw, sw, sf, cand = _work(n_seg)
+    n_starts, n_steps, n_bl = int(search[0]), int(search[1]), int(search[2])
+    return nw, sw, sf, cand, _search_work(128, n_starts), n_starts, n_steps, n_bl
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _touching_point(xi0, c, period, side):
+    """The touching point (m from the segment's centre, in [-c, c]) nearest the segment's left
+    end (side 0) or right end (side 1): where the circular waves align, xi0 + k period."""
+    if side == 0:
+        u = xi0 + c
+        tt = -c + (u - math.floor(u / period) * period)
+    else:
+        u = c - xi0
+        tt = c - (u - math.floor(u / period) * period)
+    return min(max(tt, -c), c)
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _secant_step(x, r, g, px, pr, has_prev, slope, has_slope):
+    """The self-damping fixed point's next iterate from x (residual r = x - g) and the last
+    one (px, pr) if has_prev: a plain step to g until a slope is known, then the secant step
+    with the residual's slope clipped to [0.2, 5]. Returns (next x, slope, has_slope)."""
+    if has_prev:
+        dx = x - px
+        if abs(dx) > 1e-13:
+            slope = (r - pr) / dx
+            has_slope = True
+        elif not has_slope:
+            slope = 1.0
+            has_slope = True
+    return (g if not has_slope else x - r / min(max(slope, 0.2), 5.0)), slope, has_slope
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _store(nw, n, b, f, c0, c1, amp, al, be, nodal, curv, famp, loop_out):
+    """Point (b, f)'s outputs from the work arrays :func:`_point` filled: nodal values, end
+    curvatures, the amplitude and the free-loop slopes next to the supports."""
+    for i in range(n):
+        nodal[b, f, 2 * i] = nw[i, 10]
+        nodal[b, f, 2 * i + 1] = nw[i, 11]
+    curv[b, f, 0] = c0
+    curv[b, f, 1] = c1
+    famp[b, f] = amp
+    loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
+    loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
+
+
+@njit(cache=True, fastmath=_FAST)
 def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, exact,
                search, nodal, curv, famp, crest_out, shift_out, loop_out):
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
     n = n_seg + 1
-    nw, sw, sf, cand = _work(n_seg)
-    n_starts, n_steps, n_bl = int(search[0]), int(search[1]), int(search[2])
-    work = _search_work(128, n_starts)
+    nw, sw, sf, cand, work, n_starts, n_steps, n_bl = _pass_work(n_seg, search)
     for b in range(n_b):
         bw = b if alpha.shape[0] > 1 else 0
         bb = b if blocks.shape[0] > 1 else 0
@@ -330,15 +374,8 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
             if amplitude and exact[f]:
                 amp = _exact_amplitude(lengths, b, alpha[bw, f], beta[bw, f], sw, sf, amp, work,
                                        n_starts, n_steps, n_bl, search[3])
-            for i in range(n):
-                nodal[b, f, 2 * i] = nw[i, 10]
-                nodal[b, f, 2 * i + 1] = nw[i, 11]
-            curv[b, f, 0] = c0
-            curv[b, f, 1] = c1
-            famp[b, f] = amp
-            al, be = alpha[bw, f], beta[bw, f]
-            loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
-            loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
+            _store(nw, n, b, f, c0, c1, amp, alpha[bw, f], beta[bw, f], nodal, curv, famp,
+                   loop_out)
             if crest_out.shape[0]:  # the loops' envelope (only with the amplitude)
                 for s in range(n_seg):
                     crest_out[b, f, s, 0] = sf[s, 1]
@@ -884,15 +921,8 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                     converged = True
                     last_slope = slope if has_slope else 1.0
                     break
-                if has_prev:
-                    dx = x - px
-                    if abs(dx) > 1e-13:
-                        slope = (r - pr) / dx
-                        has_slope = True
-                    elif not has_slope:
-                        slope = 1.0
-                        has_slope = True
-                new = g if not has_slope else x - r / min(max(slope, 0.2), 5.0)
+                new, slope, has_slope = _secant_step(x, r, g, px, pr, has_prev, slope,
+                                                     has_slope)
                 if has_prev and abs(x - px) > 1e-13 and abs((new - x) * (new - px)) <= lin_tol:
                     # the next iterate is so close that every output there is the line
                     # through this solve and the last one, to (new - x)(new - px) times their
@@ -920,15 +950,8 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                 px, pr, has_prev = x, r, True
                 x = new
             iterations[b, f] = it if converged else -1
-            for i in range(n):
-                nodal[b, f, 2 * i] = nw[i, 10]
-                nodal[b, f, 2 * i + 1] = nw[i, 11]
-            curv[b, f, 0] = c0
-            curv[b, f, 1] = c1
-            famp[b, f] = amp
+            _store(nw, n, b, f, c0, c1, amp, al, be, nodal, curv, famp, loop_out)
             alpha_out[b, f], beta_out[b, f], ei_out[b, f], x_out[b, f] = al, be, eic, x
-            loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
-            loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -958,13 +981,7 @@ def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
         e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
         cap = min(2.0 * c, period) / 8.0
         for side in range(2):
-            if side == 0:
-                u = xi0 + c
-                tt = -c + (u - math.floor(u / period) * period)
-            else:
-                u = c - xi0
-                tt = c - (u - math.floor(u / period) * period)
-            tt = min(max(tt, -c), c)
+            tt = _touching_point(xi0, c, period, side)
             best = _polish(al, be, c, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, 0j, tt, -c, c,
                            cap, n_steps, best)
     return best
@@ -978,9 +995,7 @@ def _fixed_point_exact_pass(lengths, omega, tension, bending, mass, log_k, expon
     n_b, n_seg = lengths.shape
     n_p = omega.shape[1]
     n = n_seg + 1
-    nw, sw, sf, cand = _work(n_seg)
-    n_starts, n_steps, n_bl = int(search[0]), int(search[1]), int(search[2])
-    work = _search_work(128, n_starts)
+    nw, sw, sf, cand, work, n_starts, n_steps, n_bl = _pass_work(n_seg, search)
     for b in range(n_b):
         bw = b if omega.shape[0] > 1 else 0
         bb = b if blocks.shape[0] > 1 else 0
@@ -1033,28 +1048,14 @@ def _fixed_point_exact_pass(lengths, omega, tension, bending, mass, log_k, expon
                 if abs(r) <= tol:
                     converged = True
                     break
-                if has_prev:
-                    dx = x - px
-                    if abs(dx) > 1e-13:
-                        slope = (r - pr) / dx
-                        has_slope = True
-                    elif not has_slope:
-                        slope = 1.0
-                        has_slope = True
-                new = g if not has_slope else x - r / min(max(slope, 0.2), 5.0)
+                new, slope, has_slope = _secant_step(x, r, g, px, pr, has_prev, slope,
+                                                     has_slope)
                 px, pr, has_prev = x, r, True
                 x = new
             iterations[b, f] = it if converged else -1
             exact_solves[b, f] = n_exact
-            for i in range(n):
-                nodal[b, f, 2 * i] = nw[i, 10]
-                nodal[b, f, 2 * i + 1] = nw[i, 11]
-            curv[b, f, 0] = c0
-            curv[b, f, 1] = c1
-            famp[b, f] = amp
+            _store(nw, n, b, f, c0, c1, amp, al, be, nodal, curv, famp, loop_out)
             alpha_out[b, f], beta_out[b, f], ei_out[b, f], x_out[b, f] = al, be, eic, x
-            loop_out[b, f, 0] = _loop_slope(nw[0, 11], c0, al, be)
-            loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
 
 
 def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,

@@ -149,11 +149,7 @@ class _Evaluator:
         ex = self.p.excitation
         if ex.kind == "point-force":
             return [(self.force_node, ex.amplitude_n)], None
-        if ex.amplitude_n_per_m is not None:
-            return [], np.broadcast_to(ex.amplitude_n_per_m, f_hz.shape)
-        c = self.p.span.conductor
-        v = f_hz * c.diameter_m / self.p.wind.strouhal_number
-        return [], 0.5 * ex.air_density_kg_m3 * v**2 * c.diameter_m * ex.lift_coefficient
+        return [], self.p.distributed_load_n_per_m(f_hz)
 
     def _strain(self, f_hz, alpha, loop_slope, amplitude):
         """Suspension-clamp strain in microstrain (problem's method and convention)."""

@@ -225,16 +225,24 @@ class PlacementProblem:
         c = span.conductor
         if ex.kind == "point-force":
             force = resonance.point_force_modal_force_n(ex.amplitude_n, f)
+        elif ex.kind == "distributed":
+            force = resonance.uniform_load_modal_force_n(self.distributed_load_n_per_m(f), f,
+                                                         span.tension_n, c, span.length_m)
         else:
-            q = ex.amplitude_n_per_m
-            if q is None:  # the wind lift at the Strouhal speed of each frequency
-                v = f * c.diameter_m / self.wind.strouhal_number
-                q = 0.5 * ex.air_density_kg_m3 * v**2 * c.diameter_m * ex.lift_coefficient
-            force = resonance.uniform_load_modal_force_n(q, f, span.tension_n, c,
-                                                         span.length_m)
+            raise ValueError("the EBM's grid follows the span's mode spacing, not an amplitude")
         a = resonance.resonant_amplitude_m(ex.damping, f, force, c, span.tension_n,
                                            span.length_m)
         return 2.0 * a / c.diameter_m
+
+    def distributed_load_n_per_m(self, frequency_hz) -> np.ndarray:
+        """A distributed excitation's uniform load (N/m) at frequency_hz (Hz): amplitude_n_per_m,
+        or the wind lift ``0.5 rho v^2 D C_L`` at the Strouhal speed v of each frequency."""
+        f = np.asarray(frequency_hz, dtype=float)
+        ex, c = self.excitation, self.span.conductor
+        if ex.amplitude_n_per_m is not None:
+            return np.broadcast_to(ex.amplitude_n_per_m, f.shape)
+        v = f * c.diameter_m / self.wind.strouhal_number
+        return 0.5 * ex.air_density_kg_m3 * v**2 * c.diameter_m * ex.lift_coefficient
 
     @property
     def force_position_m(self) -> float:
