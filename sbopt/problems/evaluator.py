@@ -138,12 +138,14 @@ class _Evaluator:
         # sign, so its stiffness is S K S with S = diag(1, -1) (half the damper solves)
         at_a = [d.clamp_stiffness(omega, s) for d, s in self.variants[0::2]]
         per_variant = np.stack([v for k in at_a for v in (k, turned_round(k))], axis=-3)
-        b, f = self.variant.shape[0], per_variant.shape[1]
-        cols = np.arange(f)[None, :, None]
-        variant = self.variant[:, None, :]
-        if per_variant.shape[0] == 1:  # one frequency grid for the batch
-            return per_variant[0][cols, variant]
-        return per_variant[np.arange(b)[:, None, None], cols, variant]
+        b, f, v = self.variant.shape[0], per_variant.shape[1], per_variant.shape[2]
+        # each layout's damper j at frequency k is the block (k, variant[j]) of its row: one
+        # flat take (fancy indexing on three axes costs about 1.5x more)
+        idx = np.arange(f)[None, :, None] * v + self.variant[:, None, :]  # (B, F, nd)
+        if per_variant.shape[0] > 1:  # a frequency row per layout
+            idx = idx + (np.arange(b) * f * v)[:, None, None]
+        flat = per_variant.reshape(-1, 4)
+        return np.take(flat, idx, axis=0).reshape(idx.shape + (2, 2))
 
     def loads(self, f_hz):
         ex = self.p.excitation
@@ -339,13 +341,14 @@ class _Evaluator:
             out["amplitude_over_diameter"] = amp / c.diameter_m
         if {"clamp_strain", "clamp_slope"} & wanted:
             slopes = sol.support_loop_slopes_rad  # (B, F, 2)
-            out["clamp_slope"] = slopes.max(axis=-1)
+            out["clamp_slope"] = _larger_end(slopes)
         if "clamp_strain" in wanted:
             if _strain.needs_amplitude(self.method):
                 out["clamp_strain"] = self._strain(f_hz, sol.alpha, None, amp)
             else:
-                out["clamp_strain"] = self._strain(f_hz[..., None], sol.alpha[..., None],
-                                                   slopes, None).max(axis=-1)
+                out["clamp_strain"] = _larger_end(self._strain(f_hz[..., None],
+                                                               sol.alpha[..., None], slopes,
+                                                               None))
         if "damper_clamp_strain" in wanted or "damper_clamp_displacement" in wanted:
             shape = sol.nodal.shape[:2]
             ds, dd = np.zeros(shape), np.zeros(shape)
@@ -362,6 +365,12 @@ class _Evaluator:
                 self._clamp_motion(sol.nodal)).max(axis=-1) if self.nd \
                 else np.zeros(sol.nodal.shape[:2])
         return {k: out[k] for k in wanted}
+
+
+def _larger_end(per_end):
+    """``(..., 2)`` -> ``(...)``: the larger of the two span ends' values (np.maximum of the
+    two: a reduction over so short an axis costs several times more)."""
+    return np.maximum(per_end[..., 0], per_end[..., 1])
 
 
 GRID_PASS_QUANTITIES = frozenset({"clamp_strain", "clamp_slope", "amplitude_over_diameter"})

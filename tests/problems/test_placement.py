@@ -119,6 +119,13 @@ def test_damper_blocks_are_each_variants_own_clamp_stiffness():
         for j in range(2):
             assert np.max(np.abs(got[b, :, j] - expect[b][j])) <= 1e-12 * np.max(
                 np.abs(expect[b][j]))
+    # and at frequencies of each layout's own (the peak refinement's)
+    omega = 2.0 * np.pi * np.stack([np.geomspace(5.0, 60.0, 7), np.geomspace(6.0, 40.0, 7)])
+    got = ev.blocks(omega)
+    for b, (first, second) in enumerate([(d, t), (t, d)]):
+        for j, (damper, sign) in enumerate([(first, 1), (second, -1)]):
+            want = damper.clamp_stiffness(omega[b], sign)
+            assert np.max(np.abs(got[b, :, j] - want)) <= 1e-12 * np.max(np.abs(want))
 
 
 def test_self_damping_law_in_a_problem():
