@@ -527,6 +527,26 @@ def test_amplitude_dependent_grid_follows_the_local_bandwidth():
     np.testing.assert_array_equal(g, np.geomspace(lo, hi, g.size))
 
 
+def test_resonant_grid_holds_on_an_optimised_front():
+    """Issue 16: an optimised front equalises its peaks, the hardest case for a coarser grid.
+    On the layouts of a short NSGA-II run on the 366 m span with Eq 2.8 (the 370.9 N point
+    force), the worst case on the resonance grid agrees with the small-amplitude grid refined
+    4x to 1e-3 (measured: 1.4e-4 here, 2.5e-4 on a 40 x 25 run's front, pinned and clamped; a
+    grid 8x coarser misses by 2.3e-3)."""
+    from sbopt.io.problem_file import load_problem
+    from sbopt.solvers.nsga2 import run_nsga2
+    from sbopt.solvers.settings import SolverSettings
+
+    p = load_problem(PROBLEMS / "thesis-366m-point-force.toml").problem
+    p = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation,
+                                                              damping=ThesisSelfDamping()))
+    designs = list(run_nsga2(p, SolverSettings(population=16, generations=8, seed=2)).designs)
+    small = dataclasses.replace(p, grid_amplitude=0.01, grid_factor=p.grid_factor / 4)
+    base = evaluate_designs(p, designs).objectives
+    fine = evaluate_designs(small, designs).objectives
+    assert np.max(np.abs(base / fine - 1)) < 1e-3
+
+
 def test_resonant_grid_amplitude_of_the_wind_lift():
     """A distributed wind lift q = rho v^2 D C_L / 2 (v = f D / St) drives odd mode n with
     2 q L / (n pi), n = 2 L f / c: the grid amplitude is the balance's resonant amplitude for
