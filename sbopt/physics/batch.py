@@ -506,17 +506,11 @@ def power_law_in_amplitude(law, frequency_hz, tension_n):
     return np.log(k), exponent
 
 
-def solve_grid_fixed_point(conductor: Conductor, tension_n: float, positions_m, damper_nodes,
-                           damper_blocks, frequency_hz, law, zeta0, point_loads=(),
-                           support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False):
-    """The amplitude-dependent self-damping fixed point per layout and frequency, compiled:
-    ``(GridSolution, amplitude m)``, or None when the law is not a power law in amplitude.
-    exact=False (:func:`sbopt.physics.chain_kernel.fixed_point_pass`): on the amplitude's
-    lower bound, frequency_hz ``(1, F)`` shared by the batch, ascending. exact=True
-    (:func:`sbopt.physics.chain_kernel.fixed_point_exact_pass`): on the exact antinode
-    amplitude, frequency_hz ``(B or 1, F)`` per layout, damper_blocks at those frequencies.
-    zeta0 ``(B or 1, F)`` the start. Raises FloatingPointError where a point does not
-    converge."""
+def fixed_point_outputs(conductor: Conductor, tension_n: float, positions_m, damper_nodes,
+                        damper_blocks, frequency_hz, law, zeta0, point_loads=(),
+                        support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False):
+    """The compiled passes' raw outputs for :func:`solve_grid_fixed_point` (a dict, with
+    ``iterations`` -1 where a point did not converge), or None where they do not apply."""
     from sbopt.physics.chain_kernel import fixed_point_exact_pass, fixed_point_pass
 
     f = np.asarray(frequency_hz, dtype=float)
@@ -530,19 +524,35 @@ def solve_grid_fixed_point(conductor: Conductor, tension_n: float, positions_m, 
     args = (conductor.bending_stiffness_n_m2, conductor.mass_per_length_kg_m)
     load = _grid_load(b, n, point_loads)
     if exact:
-        out = fixed_point_exact_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f, tension_n,
-                                     *args, pl[0].reshape(f.shape), pl[1],
-                                     conductor.diameter_m, np.log(zeta0), damper_nodes,
-                                     damper_blocks, load, support_stiffness, tol, max_iter)
-    else:
-        out = fixed_point_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f[0], tension_n,
-                               *args, pl[0], pl[1], conductor.diameter_m, np.log(zeta0),
-                               damper_nodes, damper_blocks, load, support_stiffness, tol,
-                               max_iter)
+        return fixed_point_exact_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f, tension_n,
+                                      *args, pl[0].reshape(f.shape), pl[1],
+                                      conductor.diameter_m, np.log(zeta0), damper_nodes,
+                                      damper_blocks, load, support_stiffness, tol, max_iter)
+    return fixed_point_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f[0], tension_n, *args,
+                            pl[0], pl[1], conductor.diameter_m, np.log(zeta0), damper_nodes,
+                            damper_blocks, load, support_stiffness, tol, max_iter)
+
+
+def solve_grid_fixed_point(conductor: Conductor, tension_n: float, positions_m, damper_nodes,
+                           damper_blocks, frequency_hz, law, zeta0, point_loads=(),
+                           support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False):
+    """The amplitude-dependent self-damping fixed point per layout and frequency, compiled:
+    ``(GridSolution, amplitude m)``, or None when the law is not a power law in amplitude.
+    exact=False (:func:`sbopt.physics.chain_kernel.fixed_point_pass`): on the amplitude's
+    lower bound, frequency_hz ``(1, F)`` shared by the batch, ascending. exact=True
+    (:func:`sbopt.physics.chain_kernel.fixed_point_exact_pass`): on the exact antinode
+    amplitude, frequency_hz ``(B or 1, F)`` per layout, damper_blocks at those frequencies.
+    zeta0 ``(B or 1, F)`` the start. Raises FloatingPointError where a point does not
+    converge."""
+    out = fixed_point_outputs(conductor, tension_n, positions_m, damper_nodes, damper_blocks,
+                              frequency_hz, law, zeta0, point_loads, support_stiffness, tol,
+                              max_iter, exact)
+    if out is None:
+        return None
     if np.any(out["iterations"] < 0):
         raise FloatingPointError("self-damping fixed point did not converge")
-    sol = GridSolution(out["nodal"], None, out["alpha"], out["beta"], out["ei"],
-                       np.diff(positions_m, axis=-1), np.zeros((1, 1)), None, out["curv"],
-                       out["famp"], loop_slope=out["loop"],
-                       exact_mask=np.ones(f.shape[1], bool) if exact else None)
+    lengths = np.diff(np.asarray(positions_m, dtype=float), axis=-1)
+    sol = GridSolution(out["nodal"], None, out["alpha"], out["beta"], out["ei"], lengths,
+                       np.zeros((1, 1)), None, out["curv"], out["famp"], loop_slope=out["loop"],
+                       exact_mask=np.ones(out["famp"].shape[1], bool) if exact else None)
     return sol, out["famp"]

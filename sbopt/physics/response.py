@@ -257,27 +257,22 @@ class HarmonicResponse:
 
 def _compiled_fixed_point(span, lay, omega, f_hz, law, forces, tolerance, max_iterations):
     """The amplitude-dependent damping's fixed point by the compiled secant iteration on the
-    exact antinode amplitude (:func:`sbopt.physics.chain_kernel.fixed_point_exact_pass`), for
-    point forces and a law that is a power law in amplitude: ``(nodal (F, n), zeta (F,),
-    solves per frequency (F,), converged (F,))``, or None where it does not apply."""
-    from sbopt.physics.chain_kernel import fixed_point_exact_pass
-
+    exact antinode amplitude (:func:`sbopt.physics.batch.fixed_point_outputs`), for point
+    forces and a law that is a power law in amplitude: ``(nodal (F, n), zeta (F,), solves per
+    frequency (F,), converged (F,))``, or None where it does not apply."""
     points, q = _split(forces)
     if q != 0.0:
         return None
-    pl = _batch.power_law_in_amplitude(law, f_hz, span.tension_n)
-    if pl is None:
-        return None
-    c, w = span.conductor, omega.reshape(1, -1)
-    pos = lay.positions_m[None, :]
-    loads = [(lay.node_of(f.position_m), f.amplitude_n) for f in points]
+    w = omega.reshape(1, -1)
     zeta0 = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), span.tension_n)  # Y = 0.1 D
-    out = fixed_point_exact_pass(
-        np.diff(pos, axis=-1), w, span.tension_n, c.bending_stiffness_n_m2,
-        c.mass_per_length_kg_m, pl[0].reshape(w.shape), pl[1], c.diameter_m,
-        np.log(zeta0).reshape(w.shape), np.asarray(lay.damper_nodes, dtype=np.int64)[None, :],
-        damper_blocks(span, w), _batch._grid_load(1, pos.shape[1], loads),
-        span.support_rotational_stiffness_n_m_per_rad, tolerance, max_iterations)
+    out = _batch.fixed_point_outputs(
+        span.conductor, span.tension_n, lay.positions_m[None, :],
+        np.asarray(lay.damper_nodes, dtype=np.int64)[None, :], damper_blocks(span, w),
+        f_hz.reshape(1, -1), law, zeta0.reshape(w.shape),
+        [(lay.node_of(f.position_m), f.amplitude_n) for f in points],
+        span.support_rotational_stiffness_n_m_per_rad, tolerance, max_iterations, exact=True)
+    if out is None:
+        return None
     it = out["iterations"][0]
     return out["nodal"][0], np.exp(out["x"][0]), np.where(it > 0, it, max_iterations), it > 0
 
