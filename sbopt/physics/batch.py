@@ -442,7 +442,7 @@ def _column_mask(n_columns, exact, columns):
 def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes, damper_blocks,
                omega, loss_factor, point_loads=(), support_stiffness=0.0, mass_shift=None,
                nodal_load=None, amplitude=True, envelope=False, exact=False,
-               exact_columns=None) -> GridSolution:
+               exact_columns=None, damper_variant=None) -> GridSolution:
     """:func:`solve` for point and nodal loads (no distributed load), by the compiled
     per-point loop of :mod:`sbopt.physics.chain_kernel`: what a frequency grid needs (nodal
     solution, end curvatures, the amplitude's lower bound), several times faster than the
@@ -452,7 +452,9 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
     solve. envelope=True: also the loops' envelope per segment (``crest``, ``crest_shift``,
     for :func:`sbopt.physics.ebm_coupled.loop_envelope`). exact (with the amplitude): the
     exact antinode amplitude (the largest |w(x)|, as :meth:`BatchSolution.antinode_amplitude`)
-    in exact_columns (default all), the lower bound elsewhere."""
+    in exact_columns (default all), the lower bound elsewhere. damper_variant ``(B, nd)``:
+    each damper's index along damper_blocks' third axis (default its own, damper_blocks
+    ``(B or 1, F, nd, 2, 2)``), so a batch passes its few dampers' blocks ungathered."""
     from sbopt.physics.chain_kernel import grid_pass
 
     positions_m = np.asarray(positions_m, dtype=float)
@@ -463,7 +465,8 @@ def solve_grid(conductor: Conductor, tension_n: float, positions_m, damper_nodes
     lengths = np.diff(positions_m, axis=-1)
     mask = _column_mask(alpha.shape[-1], exact and amplitude, exact_columns)
     out = grid_pass(lengths, alpha, beta, ei, damper_nodes, damper_blocks, load,
-                    support_stiffness, amplitude, envelope, np.flatnonzero(mask))
+                    support_stiffness, amplitude, envelope, np.flatnonzero(mask),
+                    damper_variant=damper_variant)
     nodal, curv, famp, loop = out[:4]
     crest, crest_shift = out[4:] if envelope else (None, None)
     return GridSolution(nodal, None, alpha, beta, ei, lengths, np.zeros((1, 1)), None, curv,
@@ -508,7 +511,8 @@ def power_law_in_amplitude(law, frequency_hz, tension_n):
 
 def fixed_point_outputs(conductor: Conductor, tension_n: float, positions_m, damper_nodes,
                         damper_blocks, frequency_hz, law, zeta0, point_loads=(),
-                        support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False):
+                        support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False,
+                        damper_variant=None):
     """The compiled passes' raw outputs for :func:`solve_grid_fixed_point` (a dict, with
     ``iterations`` -1 where a point did not converge), or None where they do not apply."""
     from sbopt.physics.chain_kernel import fixed_point_exact_pass, fixed_point_pass
@@ -527,26 +531,29 @@ def fixed_point_outputs(conductor: Conductor, tension_n: float, positions_m, dam
         return fixed_point_exact_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f, tension_n,
                                       *args, pl[0].reshape(f.shape), pl[1],
                                       conductor.diameter_m, np.log(zeta0), damper_nodes,
-                                      damper_blocks, load, support_stiffness, tol, max_iter)
+                                      damper_blocks, load, support_stiffness, tol, max_iter,
+                                      damper_variant=damper_variant)
     return fixed_point_pass(np.diff(positions_m, axis=-1), 2 * np.pi * f[0], tension_n, *args,
                             pl[0], pl[1], conductor.diameter_m, np.log(zeta0), damper_nodes,
-                            damper_blocks, load, support_stiffness, tol, max_iter)
+                            damper_blocks, load, support_stiffness, tol, max_iter,
+                            damper_variant=damper_variant)
 
 
 def solve_grid_fixed_point(conductor: Conductor, tension_n: float, positions_m, damper_nodes,
                            damper_blocks, frequency_hz, law, zeta0, point_loads=(),
-                           support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False):
+                           support_stiffness=0.0, tol=1e-10, max_iter=60, exact=False,
+                           damper_variant=None):
     """The amplitude-dependent self-damping fixed point per layout and frequency, compiled:
     ``(GridSolution, amplitude m)``, or None when the law is not a power law in amplitude.
     exact=False (:func:`sbopt.physics.chain_kernel.fixed_point_pass`): on the amplitude's
     lower bound, frequency_hz ``(1, F)`` shared by the batch, ascending. exact=True
     (:func:`sbopt.physics.chain_kernel.fixed_point_exact_pass`): on the exact antinode
     amplitude, frequency_hz ``(B or 1, F)`` per layout, damper_blocks at those frequencies.
-    zeta0 ``(B or 1, F)`` the start. Raises FloatingPointError where a point does not
-    converge."""
+    zeta0 ``(B or 1, F)`` the start. damper_variant: as :func:`solve_grid`. Raises
+    FloatingPointError where a point does not converge."""
     out = fixed_point_outputs(conductor, tension_n, positions_m, damper_nodes, damper_blocks,
                               frequency_hz, law, zeta0, point_loads, support_stiffness, tol,
-                              max_iter, exact)
+                              max_iter, exact, damper_variant)
     if out is None:
         return None
     if np.any(out["iterations"] < 0):

@@ -19,28 +19,41 @@ tests/physics/test_batch.py holds the two together (objectives to 1e-9).
 
 from __future__ import annotations
 
-import cmath
 import math
 
 import numpy as np
 from numba import njit
+
+from sbopt.physics.kernel_math import atan2, cexp, csqrt, recip, sincos
 
 _LN2 = math.log(2.0)
 _FAST = {"contract", "arcp"}
 """numba's fastmath flags: fused multiply-adds and division by a reciprocal only (a last-bit
 change; no assumption about NaN, infinity or the sign of zero, which the branch cuts of the
 complex square roots and the convergence tests rely on)."""
+_NUMPY = "numpy"
+"""numba's error model: a division by zero gives inf or NaN (which the callers' finiteness
+checks report) instead of raising. With no exception path in a kernel (complex divisions go
+through :func:`sbopt.physics.kernel_math.recip`) numba can prune the reference counting of
+the arrays its helpers take, two atomic operations per array and call."""
 
 __all__ = ["grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points",
            "search_points"]
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
+def _cabs(z):
+    """|z| as sqrt(Re^2 + Im^2): the C library's hypot (numba's abs) costs several times more,
+    and no magnitude here comes near overflow."""
+    return math.sqrt(z.real * z.real + z.imag * z.imag)
+
+
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _work(n_seg):
     """The grid pass's work arrays: per node (inverse Schur complement q00 q01 q10 q11, the
     coupling block to the next node u00 u01 u10 u11, the eliminated load y0 y1, the solution
@@ -54,24 +67,24 @@ def _work(n_seg):
             np.empty((n_seg, 3), np.float64), np.empty((2 * n_seg, 5), np.float64))
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _wavenumbers(t, ei, mw2):
     """alpha, beta (1/m) of ``EI w^(4) - T w" - mw2 w = 0`` (as beam.wavenumbers)."""
-    alpha2 = 2.0 * mw2 / (t + cmath.sqrt(t * t + 4.0 * ei * mw2))
-    return cmath.sqrt(alpha2), cmath.sqrt(alpha2 + t / ei)
+    alpha2 = 2.0 * mw2 * recip(t + csqrt(t * t + 4.0 * ei * mw2))
+    return csqrt(alpha2), csqrt(alpha2 + t * recip(ei))
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _loop_slope(slope, curvature, al, be):
     """Free-loop slope (rad, zero-to-peak) next to a span end from w' (into the span) and w''
     there, as :func:`sbopt.physics.strain.loop_slope_rad`."""
-    b = curvature / (al * al + be * be)
+    b = curvature * recip(al * al + be * be)
     p = slope + b * be
     q = b * al
     return math.sqrt(0.5 * (_abs2(p) + _abs2(q) + math.sqrt(_abs2(p * p + q * q))))
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _held(a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11, has_left, elastic,
           clamped, support):
     """An end node's block a, its coupling from the left u and to the right v, with the
@@ -91,7 +104,7 @@ def _held(a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11, has_left, 
     return a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10, q11):
     """A node's Schur complement ``a - u^T q u`` after the previous node's elimination (q the
     inverse of its complement, u the coupling between the two; the lower block is the
@@ -104,7 +117,7 @@ def _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10, q11):
             a10 - (m10 * u00 + m11 * u10), a11 - (m10 * u01 + m11 * u11), m00, m01, m10, m11)
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _segment(al, be, ab, k2, eib, c):
     """One segment of half length c (m): its exact dynamic stiffness as the six distinct
     entries (:func:`sbopt.physics.beam.stiffness_from_half`, ``distinct=True``) d00, p01, d11,
@@ -113,7 +126,7 @@ def _segment(al, be, ab, k2, eib, c):
     zr, zi = al.real * c, al.imag * c
     shift = abs(zi)
     # exp(+-i z - shift): one sincos and one real exponential (the other is 1)
-    cz, sz = math.cos(zr), math.sin(zr)
+    sz, cz = sincos(zr)
     g = math.exp(-2.0 * shift)
     g1, g2 = (g, 1.0) if zi > 0 else (1.0, g)  # |exp(i z)|, |exp(-i z)| scaled
     e1 = complex(g1 * cz, g1 * sz)
@@ -121,13 +134,21 @@ def _segment(al, be, ab, k2, eib, c):
     sh = (e1 - e2) * -0.5j
     ch = (e1 + e2) * 0.5
     if be.real * c > 373.0:  # exp(-2 beta c) is 0 in double precision: no sincos for it
-        e, t = 0j, 1.0 + 0j
+        e, ep1, em1 = 0j, 1.0 + 0j, 1.0 + 0j
     else:
-        e = cmath.exp(-2.0 * be * c)
-        t = (1.0 - e) / (1.0 + e)
-    ds = be * t * ch + al * sh
-    da = be * sh - al * t * ch
-    ids, ida = 1.0 / ds, 1.0 / da
+        e = cexp(-2.0 * be * c)
+        ep1, em1 = 1.0 + e, 1.0 - e
+    # ds, da times 1 + e (tanh(beta c) = (1 - e) / (1 + e)), and one reciprocal for the three
+    # divisions (by 1 + e, ds, da)
+    dsp = be * em1 * ch + al * ep1 * sh
+    dap = be * ep1 * sh - al * em1 * ch
+    pp = dsp * dap
+    rr = recip(pp * ep1)
+    inv1 = pp * rr  # 1 / (1 + e)
+    t = em1 * inv1
+    ep2 = ep1 * ep1
+    ids, ida = ep2 * dap * rr, ep2 * dsp * rr
+    ds, da = dsp * inv1, dap * inv1
     eis = eib * ids
     eia = eib * ida
     ts = t * sh
@@ -142,13 +163,13 @@ def _segment(al, be, ab, k2, eib, c):
             sh, ch, t, ids, ida, e, shift, ds * da)
 
 
-@njit(cache=True, fastmath=_FAST)
-def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support, nw, sw, sf,
-           cand, amplitude=True):
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
+def _solve_point(lengths, b, al, be, eib, nodes, var, blocks, bb, f, load, bl, fl, support,
+                 nw, sw, sf):
     """One layout b at one frequency f: fills the work arrays (:func:`_work`; the nodal
-    solution in nw[:, 10:12]) and returns the end curvatures and the amplitude's lower bound
-    (NaN unless amplitude). Each node is assembled, constrained and eliminated as soon as its
-    segments are known, in local variables, as :func:`_logdet_row` does."""
+    solution in nw[:, 10:12]) and returns the end curvatures (1/m). Each node is assembled,
+    constrained and eliminated as soon as its segments are known, in local variables, as
+    :func:`_logdet_row` does."""
     n_seg = lengths.shape[1]
     n = n_seg + 1
     nd = nodes.shape[1]
@@ -180,10 +201,11 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         a10 = a01
         for j in range(nd):
             if nodes[b, j] == i:
-                a00 += blocks[bb, f, j, 0, 0]
-                a01 += blocks[bb, f, j, 0, 1]
-                a10 += blocks[bb, f, j, 1, 0]
-                a11 += blocks[bb, f, j, 1, 1]
+                v = var[b, j]
+                a00 += blocks[bb, f, v, 0, 0]
+                a01 += blocks[bb, f, v, 0, 1]
+                a10 += blocks[bb, f, v, 1, 0]
+                a11 += blocks[bb, f, v, 1, 1]
         g0, g1 = load[bl, fl, 2 * i], load[bl, fl, 2 * i + 1]
         if i == 0 or i == n - 1:
             (a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10,
@@ -200,7 +222,7 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
             y0, y1 = g0 - (m00 * y0 + m01_ * y1), g1 - (m10 * y0 + m11 * y1)
         else:
             y0, y1 = g0, g1
-        rr = 1.0 / (s00 * s11 - s01 * s10)
+        rr = recip(s00 * s11 - s01 * s10)
         q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
         nw[i, 0], nw[i, 1], nw[i, 2], nw[i, 3] = q00, q01, q10, q11
         nw[i, 8], nw[i, 9] = y0, y1
@@ -220,14 +242,32 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
     ls = n_seg - 1
     ql = (last_m01 * nw[ls, 10] + last_o11 * nw[ls, 11] + last01 * nw[ls + 1, 10]
           + last11 * nw[ls + 1, 11])
-    c0 = -q0 / eib
-    c1 = ql / eib
-    if not amplitude:  # its search costs more than the solve
-        return c0, c1, math.nan
-    # the antinode amplitude's lower bound (segment_max_abs, exact=False): the end values and
-    # the field at each segment's two touching points; a touching point is evaluated only
-    # where its upper bound (the circular part's envelope there plus the boundary layer's
-    # bound, two real exponentials) could beat the best so far, largest bound first
+    ieib = recip(eib)
+    return -q0 * ieib, ql * ieib
+
+
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
+def _bound(lengths, b, al, be, nw, sw, sf, cand, active=True):
+    """The antinode amplitude's lower bound (m) of the point :func:`_solve_point` last solved
+    (segment_max_abs, exact=False): the end values and the field at each segment's two
+    touching points; a touching point is evaluated only where its upper bound (the circular
+    part's envelope there plus the boundary layer's bound, two real exponentials) could beat
+    the best so far, largest bound first. Fills the rest of sw and sf (:func:`_work`). NaN
+    unless active (then no work). Its code keeps numba's reference-count pruning working:
+    two halves, each using all its arrays to its one exit (loops without break or continue),
+    and no branch around them (active sets the loops' length)."""
+    best, n_cand = _candidates(lengths, b, al, be, nw, sw, sf, cand, active)
+    amp = _best_candidate(lengths, b, al, be, sw, sf, cand, best, n_cand)
+    return amp if active else math.nan
+
+
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
+def _candidates(lengths, b, al, be, nw, sw, sf, cand, active):
+    """The first half of :func:`_bound`: each segment's field coefficients (the rest of sw
+    and sf, :func:`_work`) and its touching points with their upper bounds (in cand).
+    Returns the largest squared end value and the number of touching points (0, 0 unless
+    active)."""
+    n_seg = lengths.shape[1] if active else 0
     ar, ai = al.real, al.imag
     period = math.pi / ar
     best = 0.0  # squared
@@ -245,18 +285,18 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         cp = 0.5 * (a_s - 1j * a_a)
         cm = 0.5 * (a_s + 1j * a_a)
         rel = cm * cp.conjugate()
-        xi0 = math.atan2(rel.imag, rel.real) / (2.0 * ar)  # the touching points
+        xi0 = atan2(rel.imag, rel.real) / (2.0 * ar)  # the touching points
         best = max(best, _abs2(w1), _abs2(w2))
         acp, acm = math.sqrt(_abs2(cp)), math.sqrt(_abs2(cm))
         sf[s, 1], sf[s, 2] = acp, acm
         bp, bm = b_s + b_a, b_s - b_a
-        iden = 1.0 / (1.0 + e2)
+        iden = recip(1.0 + e2)
         # exp(i arg) of the larger wave (see beam._fast_max_abs: the smaller one's phase can
         # be rounding noise)
         if acp >= acm:
-            sw[s, 6] = cp / acp if acp > 0.0 else 1.0 + 0j
+            sw[s, 6] = cp * (1.0 / acp) if acp > 0.0 else 1.0 + 0j
         else:
-            sw[s, 6] = cm / acm
+            sw[s, 6] = cm * (1.0 / acm)
         sw[s, 7], sw[s, 8], sw[s, 9] = bp, bm, iden
         sw[s, 10], sw[s, 11], sw[s, 12], sw[s, 13] = a_s, b_s, a_a, b_a
         scale = math.exp(-sf[s, 0])
@@ -264,46 +304,71 @@ def _point(lengths, b, al, be, eib, nodes, blocks, bb, f, load, bl, fl, support,
         a_e2, a_iden = math.sqrt(_abs2(e2)), math.sqrt(_abs2(iden))
         for side in range(2):
             tt = _touching_point(xi0, c, period, side)
-            if not abs(tt) < c:
-                continue
-            ea = math.exp(-ai * tt)
-            mag = (acp * ea + acm / ea) * scale  # |circular part| there
-            if side == 0:
-                a_m = math.exp(-be.real * (tt + c))
-                a_p = a_e2 / a_m
-            else:
-                a_p = math.exp(be.real * (tt - c))
-                a_m = a_e2 / a_p
-            cand[n_cand, 0] = mag + (abp * a_p + abm * a_m) * a_iden
-            cand[n_cand, 1] = tt
-            cand[n_cand, 2] = mag
-            cand[n_cand, 3], cand[n_cand, 4] = s, side
-            n_cand += 1
-    for _ in range(n_cand):
+            if abs(tt) < c:
+                ea = math.exp(-ai * tt)
+                mag = (acp * ea + acm / ea) * scale  # |circular part| there
+                if side == 0:
+                    a_m = math.exp(-be.real * (tt + c))
+                    a_p = a_e2 / a_m
+                else:
+                    a_p = math.exp(be.real * (tt - c))
+                    a_m = a_e2 / a_p
+                cand[n_cand, 0] = mag + (abp * a_p + abm * a_m) * a_iden
+                cand[n_cand, 1] = tt
+                cand[n_cand, 2] = mag
+                cand[n_cand, 3], cand[n_cand, 4] = s, side
+                n_cand += 1
+    return best, n_cand
+
+
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
+def _best_candidate(lengths, b, al, be, sw, sf, cand, best, n_cand):
+    """The second half of :func:`_bound`: the field at the touching points, largest upper
+    bound first, while one can beat best (squared); returns the bound (m)."""
+    ar = al.real
+    left = n_cand
+    while left > 0:
+        left -= 1
         top, k = -1.0, -1
         for q in range(n_cand):
             if cand[q, 0] > top:
                 top, k = cand[q, 0], q
         if k < 0 or top * top * (1.0 + 1e-12) <= best:  # no touching point left can win
-            break
-        cand[k, 0] = -1.0
-        tt, mag = cand[k, 1], cand[k, 2]
-        s = int(cand[k, 3])
-        c = 0.5 * lengths[b, s]
-        ph = ar * tt if sf[s, 1] >= sf[s, 2] else -ar * tt
-        circ = mag * sw[s, 6] * complex(math.cos(ph), math.sin(ph))
-        e2 = sw[s, 5]
-        if cand[k, 4] == 0.0:  # the touching point nearest the segment's left end
-            em = cmath.exp(-be * (tt + c))
-            ep = e2 / em
+            left = 0
         else:
-            ep = cmath.exp(be * (tt - c))
-            em = e2 / ep
-        best = max(best, _abs2(circ + (sw[s, 7] * ep + sw[s, 8] * em) * sw[s, 9]))
-    return c0, c1, math.sqrt(best)
+            cand[k, 0] = -1.0
+            tt, mag = cand[k, 1], cand[k, 2]
+            s = int(cand[k, 3])
+            c = 0.5 * lengths[b, s]
+            ph = ar * tt if sf[s, 1] >= sf[s, 2] else -ar * tt
+            sp, cp_ = sincos(ph)
+            circ = mag * sw[s, 6] * complex(cp_, sp)
+            e2 = sw[s, 5]
+            if cand[k, 4] == 0.0:  # the touching point nearest the segment's left end
+                em = cexp(-be * (tt + c))
+                ep = e2 * recip(em)
+            else:
+                ep = cexp(be * (tt - c))
+                em = e2 * recip(ep)
+            best = max(best, _abs2(circ + (sw[s, 7] * ep + sw[s, 8] * em) * sw[s, 9]))
+    return math.sqrt(best)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
+def _point(lengths, b, al, be, eib, nodes, var, blocks, bb, f, load, bl, fl, support, nw, sw,
+           sf, cand, amplitude=True):
+    """One layout b at one frequency f: :func:`_solve_point` (the work arrays filled, the
+    nodal solution in nw[:, 10:12]), then the end curvatures and the amplitude's lower bound
+    (:func:`_bound`; NaN unless amplitude: it costs more than the solve). Both are inlined,
+    written so that numba prunes the reference counting of their arrays (else a point costs
+    some twenty atomic reference-count updates, a tenth of its time): no exception path
+    (:data:`_NUMPY`), no branch around an inlined call."""
+    c0, c1 = _solve_point(lengths, b, al, be, eib, nodes, var, blocks, bb, f, load, bl, fl,
+                          support, nw, sw, sf)
+    return c0, c1, _bound(lengths, b, al, be, nw, sw, sf, cand, amplitude)
+
+
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _pass_work(n_seg, search):
     """A pass's work arrays (:func:`_work`, then :func:`_search_work`) and its exact search's
     settings (starts, Newton steps, boundary-layer points) from ``search``."""
@@ -312,7 +377,7 @@ def _pass_work(n_seg, search):
     return nw, sw, sf, cand, _search_work(128, n_starts), n_starts, n_steps, n_bl
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _touching_point(xi0, c, period, side):
     """The touching point (m from the segment's centre, in [-c, c]) nearest the segment's left
     end (side 0) or right end (side 1): where the circular waves align, xi0 + k period."""
@@ -325,7 +390,7 @@ def _touching_point(xi0, c, period, side):
     return min(max(tt, -c), c)
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _secant_step(x, r, g, px, pr, has_prev, slope, has_slope):
     """The self-damping fixed point's next iterate from x (residual r = x - g) and the last
     one (px, pr) if has_prev: a plain step to g until a slope is known, then the secant step
@@ -341,7 +406,7 @@ def _secant_step(x, r, g, px, pr, has_prev, slope, has_slope):
     return (g if not has_slope else x - r / min(max(slope, 0.2), 5.0)), slope, has_slope
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _store(nw, n, b, f, c0, c1, amp, al, be, nodal, curv, famp, loop_out):
     """Point (b, f)'s outputs from the work arrays :func:`_point` filled: nodal values, end
     curvatures, the amplitude and the free-loop slopes next to the supports."""
@@ -355,8 +420,8 @@ def _store(nw, n, b, f, c0, c1, amp, al, be, nodal, curv, famp, loop_out):
     loop_out[b, f, 1] = _loop_slope(-nw[n - 1, 11], c1, al, be)
 
 
-@njit(cache=True, fastmath=_FAST)
-def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude, exact,
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
+def _grid_pass(lengths, alpha, beta, ei, nodes, var, blocks, load, support, amplitude, exact,
                search, nodal, curv, famp, crest_out, shift_out, loop_out):
     n_b, n_seg = lengths.shape
     n_f = alpha.shape[1]
@@ -369,7 +434,7 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
         for f in range(n_f):
             fl = f if load.shape[1] > 1 else 0
             c0, c1, amp = _point(lengths, b, alpha[bw, f], beta[bw, f], ei[bw, f], nodes,
-                                 blocks, bb, f, load, bl, fl, support, nw, sw, sf, cand,
+                                 var, blocks, bb, f, load, bl, fl, support, nw, sw, sf, cand,
                                  amplitude)
             if amplitude and exact[f]:
                 amp = _exact_amplitude(lengths, b, alpha[bw, f], beta[bw, f], sw, sf, amp, work,
@@ -383,8 +448,26 @@ def _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, support, amplitude
                     shift_out[b, f, s] = sf[s, 0]
 
 
+def _damper_inputs(damper_nodes, damper_blocks, damper_variant, b, f):
+    """The passes' damper arrays: nodes ``(B, nd)``, the block index of each damper
+    ``(B, nd)`` (damper_variant, default damper j's own block j) and the blocks."""
+    nodes = np.ascontiguousarray(np.asarray(damper_nodes, dtype=np.int64).reshape(b, -1))
+    nd = nodes.shape[1]
+    if nd == 0:
+        return nodes, nodes.copy(), np.zeros((1, f, 0, 2, 2), np.complex128)
+    blocks = np.ascontiguousarray(damper_blocks, dtype=np.complex128)
+    if damper_variant is None:
+        var = np.ascontiguousarray(np.broadcast_to(np.arange(nd), (b, nd)))
+    else:
+        var = np.ascontiguousarray(np.broadcast_to(damper_variant, (b, nd)), dtype=np.int64)
+        if var.min() < 0 or var.max() >= blocks.shape[2]:
+            raise ValueError(f"damper_variant must index the {blocks.shape[2]} blocks")
+    return nodes, var, blocks
+
+
 def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
-              support_stiffness, amplitude=True, envelope=False, exact_columns=None):
+              support_stiffness, amplitude=True, envelope=False, exact_columns=None,
+              damper_variant=None):
     """Nodal solution ``(B, F, 2N)`` (m, rad), end curvatures ``(B, F, 2)`` (1/m, w'' at x = 0
     and x = L), the antinode amplitude's lower bound ``(B, F)`` (m) and the free-loop slopes
     next to the supports ``(B, F, 2)`` (rad, zero-to-peak) of a batch.
@@ -399,7 +482,9 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     ``(B, F, S)`` of :class:`sbopt.physics.ebm_coupled.LoopEnvelope` (else empty arrays).
     exact_columns: with the amplitude, the frequency columns whose amplitude is exact (the
     largest |w(x)| over the span, as :func:`sbopt.physics.beam.span_max_abs`) instead of the
-    lower bound (default none).
+    lower bound (default none). damper_variant ``(B or 1, nd)``: the index along
+    damper_blocks' third axis of each damper's block (default damper j's is block j), so a
+    batch shares a few dampers' blocks ``(B or 1, F, V, 2, 2)`` without gathering them.
     """
     from sbopt.physics.beam import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
 
@@ -409,10 +494,7 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     alpha, beta, ei = two(alpha), two(beta), np.ascontiguousarray(
         np.broadcast_to(np.atleast_2d(ei), np.shape(np.atleast_2d(alpha))), dtype=np.complex128)
     f = alpha.shape[1]
-    nodes = np.ascontiguousarray(np.asarray(damper_nodes, dtype=np.int64).reshape(b, -1))
-    blocks = np.ascontiguousarray(damper_blocks, dtype=np.complex128)
-    if nodes.shape[1] == 0:
-        blocks = np.zeros((1, f, 0, 2, 2), np.complex128)
+    nodes, var, blocks = _damper_inputs(damper_nodes, damper_blocks, damper_variant, b, f)
     load = np.ascontiguousarray(load, dtype=np.complex128)
     if load.ndim != 3 or load.shape[-1] != 2 * (n_seg + 1):
         raise ValueError(f"load must be (B or 1, F or 1, {2 * (n_seg + 1)}), got {load.shape}")
@@ -428,14 +510,14 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     if exact_columns is not None:
         exact[np.asarray(exact_columns, dtype=np.int64)] = True
     search = np.array([_STARTS, _NEWTON_STEPS, _BL_POINTS, _CERTIFY_RTOL], np.float64)
-    _grid_pass(lengths, alpha, beta, ei, nodes, blocks, load, float(support_stiffness),
+    _grid_pass(lengths, alpha, beta, ei, nodes, var, blocks, load, float(support_stiffness),
                bool(amplitude), exact, search, nodal, curv, famp, crest, shift, loop)
     if envelope:
         return nodal, curv, famp, loop, crest, shift
     return nodal, curv, famp, loop
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _rescaled(z, log_scale):
     """z brought back to magnitude ~1 by a power of 2 when it leaves [1e-100, 1e100], its log
     added to log_scale: (z, log_scale) with the same z exp(log_scale)."""
@@ -446,7 +528,7 @@ def _rescaled(z, log_scale):
     return z * math.ldexp(1.0, -e), log_scale + e * _LN2
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
     """The characteristic function ``(phase, log|.|)`` of row r at the mass shift mu_r.
 
@@ -470,6 +552,7 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
     r00 = r01 = r11 = 0j  # the previous segment's block at its right-hand node
     u00 = u01 = u10 = u11 = 0j  # its coupling block (left node, right node)
     q00 = q01 = q10 = q11 = 0j  # the inverse of the previous node's Schur complement
+    singular = False  # (a flag, not an early return: one exit keeps the arrays unrefcounted)
     for i in range(n):
         a00, a01, a11 = r00, r01, r11
         v00 = v01 = v10 = v11 = 0j
@@ -497,17 +580,17 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
             s00, s01, s10, s11 = _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10,
                                         q11)[:4]
         det = s00 * s11 - s01 * s10
-        if det == 0.0:
-            return 0j, -math.inf
+        singular = singular or det == 0.0
         prod, log_abs = _rescaled(prod * det, log_abs)
-        rr = 1.0 / det
+        rr = recip(det)
         q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
         u00, u01, u10, u11 = v00, v01, v10, v11
     size = math.sqrt(_abs2(prod))
-    return prod / size, log_abs + math.log(size)
+    phase = 0j if singular else prod * (1.0 / size)
+    return phase, -math.inf if singular else log_abs + math.log(size)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _logdet_pass(lengths, omega, mu, tension, bending, mass, nodes, blocks, support,
                  phase_out, log_out):
     for r in range(lengths.shape[0]):
@@ -515,38 +598,38 @@ def _logdet_pass(lengths, omega, mu, tension, bending, mass, nodes, blocks, supp
                                                mass, nodes, blocks, support)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _finite(z):
     return math.isfinite(z.real) and math.isfinite(z.imag)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _newton_pass(lengths, omega, mu0, scale, cap, tension, bending, mass, nodes, blocks,
                  support, rtol, max_iter, mu_out, ok_out, it_out):
     for r in range(lengths.shape[0]):
-        args = (tension, bending, mass, nodes, blocks, support)
         mu = mu0[r]
         prev_mu = mu + 1e-7 * scale[r]  # a forward difference for the first step
-        prev_phase, prev_log = _logdet_row(lengths, r, omega[r], prev_mu, *args)
+        prev_phase, prev_log = _logdet_row(lengths, r, omega[r], prev_mu, tension, bending,
+                                           mass, nodes, blocks, support)
         done = False
         it = 0
-        while it < max_iter:
+        while it < max_iter and not done:  # (no break: see _logdet_row)
             it += 1
-            phase, log_here = _logdet_row(lengths, r, omega[r], mu, *args)
+            phase, log_here = _logdet_row(lengths, r, omega[r], mu, tension, bending, mass,
+                                          nodes, blocks, support)
             at_root = log_here == -math.inf  # F = 0 exactly (a bare span)
             # F(mu) / F(mu_prev) from the unit phases and the log magnitudes
             ratio = phase * prev_phase.conjugate() * math.exp(log_here - prev_log)
-            step = -(mu - prev_mu) * ratio / (ratio - 1.0)
-            size = abs(step)
+            step = -(mu - prev_mu) * ratio * recip(ratio - 1.0)
+            size = _cabs(step)
             if size > cap[r]:
-                step = step * cap[r] / size
+                step = step * (cap[r] / size)
             if at_root or not _finite(step):
                 step = 0j
             prev_mu, prev_phase, prev_log = mu, phase, log_here
             mu = mu + step
-            if at_root or abs(step) <= rtol * scale[r] or not _finite(ratio):
+            if at_root or _cabs(step) <= rtol * scale[r] or not _finite(ratio):
                 done = True
-                break
         mu_out[r] = mu
         ok_out[r] = done and _finite(mu)
         it_out[r] = it
@@ -574,7 +657,7 @@ def logdet_pass(lengths_m, omega, mass_shift, tension_n, bending_stiffness_n_m2,
     return phase, log_abs
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
     """w + off, w', w'' (the first nder; the others 0) of a segment at xi = x m from its
     centre (:func:`sbopt.physics.beam._field_xi`): e2sh = exp(-2 shift) (0: not used),
@@ -582,7 +665,7 @@ def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
     of them: the circular pair's product is e2sh, the boundary layer's is e2bc (the nearer
     end's computed, the other from it)."""
     ar, ai = al.real, al.imag
-    cs, sn = math.cos(ar * x), math.sin(ar * x)
+    sn, cs = sincos(ar * x)
     g1 = math.exp(-ai * x - sh)
     g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * x - sh)
     e1 = complex(g1 * cs, g1 * sn)
@@ -590,12 +673,12 @@ def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
     cx = 0.5 * (e1 + e2)
     sx = -0.5j * (e1 - e2)
     if x < 0.0:
-        em = cmath.exp(-be * (x + cc))
+        em = cexp(-be * (x + cc))
         # far inside a long segment both are below 1e-290: 0 (no division by a denormal)
-        ep = e2bc / em if abs(em.real) + abs(em.imag) > 1e-290 else 0j
+        ep = e2bc * recip(em) if abs(em.real) + abs(em.imag) > 1e-290 else 0j
     else:
-        ep = cmath.exp(be * (x - cc))
-        em = e2bc / ep if abs(ep.real) + abs(ep.imag) > 1e-290 else 0j
+        ep = cexp(be * (x - cc))
+        em = e2bc * recip(ep) if abs(ep.real) + abs(ep.imag) > 1e-290 else 0j
     ep, em = ep * iden, em * iden
     chh, shh = ep + em, ep - em
     w = a_s * cx + b_s * chh + a_a * sx + b_a * shh + off
@@ -608,14 +691,14 @@ def _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s, b_s, a_a, b_a, off, x, nder):
     return w, w1, w2
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, out):
     n, k = xi.shape
     nder = out.shape[0]
     for i in range(n):
         al, be, cc, sh = alpha[i], beta[i], c[i], shift[i]
-        e2bc = cmath.exp(-2.0 * be * cc)
-        iden = 1.0 / (1.0 + e2bc)
+        e2bc = cexp(-2.0 * be * cc)
+        iden = recip(1.0 + e2bc)
         e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0  # 0: g2 directly (no denormals)
         for j in range(k):
             w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, a_s[i], b_s[i], a_a[i],
@@ -642,21 +725,21 @@ def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_deriva
     return out
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _search_one(al, be, cc, sh, as_, bs_, aa_, ba_, off, lo, hi, xs, k, aw, est, peak, xt,
                 pick, n_starts, n_steps):
     """Max |w + off| of one segment's field over its k sorted sample points xs[:k] inside
     [lo, hi] (m from the centre): the sampled maximum, then the n_starts best sampled local
     maxima and the first and last two polished by Newton steps (:func:`search_points`).
     aw, est, peak: work arrays of at least k entries; xt, pick of n_starts + 4."""
-    e2bc = cmath.exp(-2.0 * be * cc)
-    iden = 1.0 / (1.0 + e2bc)
+    e2bc = cexp(-2.0 * be * cc)
+    iden = recip(1.0 + e2bc)
     e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
     m = min(n_starts, k)
     best = 0.0
     for j in range(k):
         w = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, xs[j], 1)[0]
-        aw[j] = abs(w)
+        aw[j] = _cabs(w)
         best = max(best, aw[j])
     for j in range(k):
         p = True
@@ -712,7 +795,7 @@ def _search_one(al, be, cc, sh, as_, bs_, aa_, ba_, off, lo, hi, xs, k, aw, est,
     return best
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _polish(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, lo, hi, cap, n_steps,
             best):
     """max(best, |w + off| along up to n_steps safeguarded Newton steps on Re(conj(w) w') = 0
@@ -720,9 +803,9 @@ def _polish(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, lo, hi
     only where |w|^2 is concave), and at the last point if it has not settled."""
     for _ in range(n_steps):
         w, w1, w2 = _field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, 3)
-        best = max(best, abs(w))
+        best = max(best, _cabs(w))
         g1 = (w.conjugate() * w1).real
-        g2 = abs(w1) ** 2 + (w.conjugate() * w2).real
+        g2 = _abs2(w1) + (w.conjugate() * w2).real
         step = -g1 / g2 if g2 < 0.0 else 0.0
         if math.isnan(step):
             step = 0.0
@@ -732,11 +815,11 @@ def _polish(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x, lo, hi
         x = new
         if moved <= 1e-13 * cap:  # converged: the rest of the steps stay here
             return best
-    return max(best, abs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x,
+    return max(best, _cabs(_field3(al, be, cc, sh, iden, e2sh, e2bc, as_, bs_, aa_, ba_, off, x,
                                  1)[0]))
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _search_pass(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,
                  n_steps, out):
     n, k = xs.shape
@@ -748,7 +831,7 @@ def _search_pass(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, 
                              n_starts, n_steps)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _search_work(size, n_starts):
     """The exact search's work arrays: sample points, |w| there, the parabola estimates, the
     peak flags (each ``size``), the starts and their sample indices (n_starts + 4)."""
@@ -756,7 +839,7 @@ def _search_work(size, n_starts):
             np.empty(n_starts + 4), np.empty(n_starts + 4, np.int64))
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _region_fill(xs, a, b, beta_r, at_a, at_b, n_loop, n_bl):
     """xs[:k] = :func:`sbopt.physics.beam._region_points` of one entry (n_loop uniform points
     over [a, b] and n_bl across the boundary layer at a and/or b), sorted; returns k."""
@@ -783,7 +866,7 @@ def _region_fill(xs, a, b, beta_r, at_a, at_b, n_loop, n_bl):
     return k
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _exact_segment(al, be, c, sh, a_s, b_s, a_a, b_a, off, work, n_starts, n_steps, n_bl,
                    rtol):
     """Exact max |w + off| over the inside of one segment of half length c (m), as
@@ -807,15 +890,15 @@ def _exact_segment(al, be, c, sh, a_s, b_s, a_a, b_a, off, work, n_starts, n_ste
     found = max(found, _search_one(al, be, c, sh, a_s, b_s, -a_a, -b_a, off, -c, -c + reach,
                                    xs, k, aw, est, peak, xt, pick, n_starts, n_steps))
     lo, hi = -c + reach, c - reach
-    acp = abs(0.5 * (a_s - 1j * a_a))
-    acm = abs(0.5 * (a_s + 1j * a_a))
-    den = abs(1.0 + cmath.exp(-2.0 * be * c))
-    bp, bm = abs(b_s + b_a), abs(b_s - b_a)
+    acp = _cabs(0.5 * (a_s - 1j * a_a))
+    acm = _cabs(0.5 * (a_s + 1j * a_a))
+    den = _cabs(1.0 + cexp(-2.0 * be * c))
+    bp, bm = _cabs(b_s + b_a), _cabs(b_s - b_a)
     circ = max(acp * math.exp(-ai * lo - sh) + acm * math.exp(ai * lo - sh),
                acp * math.exp(-ai * hi - sh) + acm * math.exp(ai * hi - sh))
     hyp = max(bp * math.exp(br * (lo - c)) + bm * math.exp(-br * (lo + c)),
               bp * math.exp(br * (hi - c)) + bm * math.exp(-br * (hi + c))) / den
-    if circ + hyp + abs(off) > found * (1.0 + rtol):  # sample the middle too
+    if circ + hyp + _cabs(off) > found * (1.0 + rtol):  # sample the middle too
         nm = int(min(math.ceil((hi - lo) / (period / 8.0)) + 2, 200_000))
         if nm > xs.size:
             xs, aw, est, peak = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm, np.bool_)
@@ -825,7 +908,7 @@ def _exact_segment(al, be, c, sh, a_s, b_s, a_a, b_a, off, work, n_starts, n_ste
     return found
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _exact_amplitude(lengths, b, al, be, sw, sf, best, work, n_starts, n_steps, n_bl, rtol):
     """The exact antinode amplitude (m) of the point :func:`_point` last solved (with the
     amplitude; its lower bound is best), as :func:`sbopt.physics.beam.span_max_abs`: the exact
@@ -837,8 +920,8 @@ def _exact_amplitude(lengths, b, al, be, sw, sf, best, work, n_starts, n_steps, 
         acp, acm = sf[s, 1], sf[s, 2]
         g = math.exp(-2.0 * sf[s, 0])
         circ = max(acp, acm) + min(acp, acm) * g  # the circular part's bound at its larger end
-        abp, abm = abs(sw[s, 7]), abs(sw[s, 8])
-        hyp = (max(abp, abm) + min(abp, abm) * abs(sw[s, 5])) * abs(sw[s, 9])
+        abp, abm = _cabs(sw[s, 7]), _cabs(sw[s, 8])
+        hyp = (max(abp, abm) + min(abp, abm) * _cabs(sw[s, 5])) * _cabs(sw[s, 9])
         if circ + hyp > best * (1.0 + rtol):
             top = max(top, _exact_segment(al, be, 0.5 * lengths[b, s], sf[s, 0], sw[s, 10],
                                           sw[s, 11], sw[s, 12], sw[s, 13], 0j, work, n_starts,
@@ -868,10 +951,10 @@ def search_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs,
     return out
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, diameter, x0,
-                      nodes, blocks, load, support, tol, lin_tol, max_iter, nodal, curv, famp,
-                      alpha_out, beta_out, ei_out, x_out, iterations, loop_out):
+                      nodes, var, blocks, load, support, tol, lin_tol, max_iter, nodal, curv,
+                      famp, alpha_out, beta_out, ei_out, x_out, iterations, loop_out):
     n_b, n_seg = lengths.shape
     n_f = omega.shape[0]
     n = n_seg + 1
@@ -913,8 +996,8 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
                 eta = 2.0 * math.exp(x)
                 eic = bending * complex(1.0, eta)
                 al, be = _wavenumbers(tension * complex(1.0, eta), eic, mw2)
-                c0, c1, amp = _point(lengths, b, al, be, eic, nodes, blocks, bb, f, load, bl,
-                                     fl, support, nw, sw, sf, cand)
+                c0, c1, amp = _point(lengths, b, al, be, eic, nodes, var, blocks, bb, f, load,
+                                     bl, fl, support, nw, sw, sf, cand)
                 g = log_k[f] + exponent * math.log(max(2.0 * amp / diameter, 1e-12))
                 r = x - g
                 if abs(r) <= tol:
@@ -954,7 +1037,7 @@ def _fixed_point_pass(lengths, omega, tension, bending, mass, log_k, exponent, d
             alpha_out[b, f], beta_out[b, f], ei_out[b, f], x_out[b, f] = al, be, eic, x
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
     """A lower bound on the antinode amplitude (m) of the point :func:`_point` last solved
     (with the amplitude): the largest nodal |w| and |w| at each segment's two touching points
@@ -967,7 +1050,7 @@ def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
     period = math.pi / ar
     best = 0.0
     for i in range(n_seg + 1):
-        best = max(best, abs(nw[i, 10]))
+        best = max(best, _cabs(nw[i, 10]))
     for s in range(n_seg):
         c = 0.5 * lengths[b, s]
         a_s, b_s, a_a, b_a = sw[s, 10], sw[s, 11], sw[s, 12], sw[s, 13]
@@ -975,9 +1058,9 @@ def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
         cp = 0.5 * (a_s - 1j * a_a)
         cm = 0.5 * (a_s + 1j * a_a)
         rel = cm * cp.conjugate()
-        xi0 = math.atan2(rel.imag, rel.real) / (2.0 * ar)
-        e2bc = cmath.exp(-2.0 * be * c)
-        iden = 1.0 / (1.0 + e2bc)
+        xi0 = atan2(rel.imag, rel.real) / (2.0 * ar)
+        e2bc = cexp(-2.0 * be * c)
+        iden = recip(1.0 + e2bc)
         e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
         cap = min(2.0 * c, period) / 8.0
         for side in range(2):
@@ -987,9 +1070,9 @@ def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
     return best
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _fixed_point_exact_pass(lengths, omega, tension, bending, mass, log_k, exponent, diameter,
-                            x0, nodes, blocks, load, support, tol, max_iter, search, nodal,
+                            x0, nodes, var, blocks, load, support, tol, max_iter, search, nodal,
                             curv, famp, alpha_out, beta_out, ei_out, x_out, iterations,
                             exact_solves, loop_out):
     n_b, n_seg = lengths.shape
@@ -1022,8 +1105,8 @@ def _fixed_point_exact_pass(lengths, omega, tension, bending, mass, log_k, expon
                 eta = 2.0 * math.exp(x)
                 eic = bending * complex(1.0, eta)
                 al, be = _wavenumbers(tension * complex(1.0, eta), eic, mw2)
-                c0, c1, bound = _point(lengths, b, al, be, eic, nodes, blocks, bb, fb, load,
-                                       bl, fl, support, nw, sw, sf, cand)
+                c0, c1, bound = _point(lengths, b, al, be, eic, nodes, var, blocks, bb, fb,
+                                       load, bl, fl, support, nw, sw, sf, cand)
                 amp = max(bound, _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps))
                 if certified:
                     amp = _exact_amplitude(lengths, b, al, be, sw, sf, amp, work, n_starts,
@@ -1060,25 +1143,24 @@ def _fixed_point_exact_pass(lengths, omega, tension, bending, mass, log_k, expon
 
 def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,
                            mass_per_length_kg_m, log_k, exponent, diameter_m, log_zeta0,
-                           damper_nodes, damper_blocks, load, support_stiffness, tol, max_iter):
+                           damper_nodes, damper_blocks, load, support_stiffness, tol, max_iter,
+                           damper_variant=None):
     """:func:`fixed_point_pass` on the exact antinode amplitude (the largest |w(x)|, as
     :func:`sbopt.physics.beam.span_max_abs`), at per-layout frequencies: each point iterates
     on the cheap polished touching points (:func:`_touching_polished`) to |residual| <= tol,
     then runs the exact search once at that solve; where the search finds nothing larger the
     point is done (the amplitude is then exact at the fixed point), else it goes on with an
     exact search at every step. omega ``(B or 1, P)`` rad/s; log_k ``(B or 1, P)``;
-    log_zeta0 ``(B or 1, P)``; damper_blocks ``(B or 1, P, nd, 2, 2)``. Returns the arrays of
-    :func:`fixed_point_pass` (famp the exact amplitude) and ``exact_solves`` per point."""
+    log_zeta0 ``(B or 1, P)``; damper_blocks ``(B or 1, P, nd or V, 2, 2)`` (damper_variant
+    as :func:`grid_pass`). Returns the arrays of :func:`fixed_point_pass` (famp the exact
+    amplitude) and ``exact_solves`` per point."""
     from sbopt.physics.beam import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
 
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
     omega = np.ascontiguousarray(np.atleast_2d(omega), dtype=np.float64)
     f = omega.shape[1]
-    nodes = np.ascontiguousarray(np.asarray(damper_nodes, dtype=np.int64).reshape(b, -1))
-    blocks = np.ascontiguousarray(damper_blocks, dtype=np.complex128)
-    if nodes.shape[1] == 0:
-        blocks = np.zeros((1, 1, 0, 2, 2), np.complex128)
+    nodes, var, blocks = _damper_inputs(damper_nodes, damper_blocks, damper_variant, b, 1)
     load = np.ascontiguousarray(load, dtype=np.complex128)
     x0 = np.ascontiguousarray(np.atleast_2d(log_zeta0), dtype=np.float64)
     log_k = np.ascontiguousarray(np.atleast_2d(log_k), dtype=np.float64)
@@ -1091,7 +1173,7 @@ def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,
     search = np.array([_STARTS, _NEWTON_STEPS, _BL_POINTS, _CERTIFY_RTOL], np.float64)
     _fixed_point_exact_pass(lengths, omega, float(tension_n), float(bending_stiffness_n_m2),
                             float(mass_per_length_kg_m), log_k, float(exponent),
-                            float(diameter_m), x0, nodes, blocks, load,
+                            float(diameter_m), x0, nodes, var, blocks, load,
                             float(support_stiffness), float(tol), int(max_iter), search,
                             *out.values())
     return out
@@ -1099,7 +1181,7 @@ def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,
 
 def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_per_length_kg_m,
                      log_k, exponent, diameter_m, log_zeta0, damper_nodes, damper_blocks, load,
-                     support_stiffness, tol, max_iter, linear_tol=1e-10):
+                     support_stiffness, tol, max_iter, linear_tol=1e-10, damper_variant=None):
     """Amplitude-dependent self-damping per layout and frequency, each point on its own: the
     damping ratio zeta = K(f) Y^exponent (Y = 2 A / D, A the amplitude's lower bound) at its
     fixed point, by the secant steps of :func:`sbopt.problems.evaluator._damping_fixed_point`
@@ -1111,15 +1193,13 @@ def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_p
     log_zeta0 ``(B or 1, F)`` the start. Returns nodal ``(B, F, 2N)``, end curvatures
     ``(B, F, 2)``, the amplitude bound ``(B, F)`` m, alpha, beta, complex EI and ln zeta
     ``(B, F)`` at the fixed point, the iterations per point (-1: not converged) and the
-    free-loop slopes next to the supports ``(B, F, 2)`` rad, as a dict."""
+    free-loop slopes next to the supports ``(B, F, 2)`` rad, as a dict. damper_variant: as
+    :func:`grid_pass`."""
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
     omega = np.ascontiguousarray(np.ravel(omega), dtype=np.float64)
     f = omega.size
-    nodes = np.ascontiguousarray(np.asarray(damper_nodes, dtype=np.int64).reshape(b, -1))
-    blocks = np.ascontiguousarray(damper_blocks, dtype=np.complex128)
-    if nodes.shape[1] == 0:
-        blocks = np.zeros((1, f, 0, 2, 2), np.complex128)
+    nodes, var, blocks = _damper_inputs(damper_nodes, damper_blocks, damper_variant, b, f)
     load = np.ascontiguousarray(load, dtype=np.complex128)
     x0 = np.ascontiguousarray(np.atleast_2d(log_zeta0), dtype=np.float64)
     out = dict(nodal=np.empty((b, f, 2 * (n_seg + 1)), np.complex128),
@@ -1129,7 +1209,7 @@ def fixed_point_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2, mass_p
                iterations=np.empty((b, f), np.int64), loop=np.empty((b, f, 2)))
     _fixed_point_pass(lengths, omega, float(tension_n), float(bending_stiffness_n_m2),
                       float(mass_per_length_kg_m), np.ascontiguousarray(log_k, np.float64),
-                      float(exponent), float(diameter_m), x0, nodes, blocks, load,
+                      float(exponent), float(diameter_m), x0, nodes, var, blocks, load,
                       float(support_stiffness), float(tol), float(linear_tol), int(max_iter),
                       *out.values())
     return out

@@ -123,21 +123,28 @@ class _Evaluator:
         self.damper_nodes = rank[:, : self.nd] + 1
         if problem.excitation.kind == "point-force":
             self.force_node = rank[:, self.nd] + 1
-        # damper variant index per damper: flip (0/1) * 2 + end (0: A, 1: B)
+        # which of the damper's two orientations each damper has along the span: 0 its
+        # inboard arm towards +x (the damper as given at end A, or turned round at end B), 1
+        # towards -x (the mirror image)
         flips = np.concatenate([layouts.flip_a, layouts.flip_b], axis=1).astype(np.int64)
         ends = np.concatenate([np.zeros((b, ka), np.int64), np.ones((b, kb), np.int64)], axis=1)
-        self.variant = flips * 2 + ends
-        self.variants = [(flipped(problem.damper) if f else problem.damper, 1 if e == 0 else -1)
-                         for f in (0, 1) for e in (0, 1)]
+        self.variant = flips ^ ends
         self.method = _strain.canonical_method(problem.strain_method)
         self.strain_factor = 2e6 if problem.strain_convention == "peak-to-peak" else 1e6
 
-    def blocks(self, omega):
-        """``(B or 1, F, nd, 2, 2)`` damper clamp stiffnesses at omega ``(B or 1, F)``."""
-        # a damper at end B is the mirror image of the same damper at end A: theta changes
-        # sign, so its stiffness is S K S with S = diag(1, -1) (half the damper solves)
-        at_a = [d.clamp_stiffness(omega, s) for d, s in self.variants[0::2]]
-        per_variant = np.stack([v for k in at_a for v in (k, turned_round(k))], axis=-3)
+    def variant_blocks(self, omega):
+        """``(B or 1, F, 2, 2, 2)`` clamp stiffnesses at omega ``(B or 1, F)`` of the damper in
+        its two orientations (:attr:`variant` indexes the third axis)."""
+        # the damper turned round (at the other end, or flipped) is its mirror image: theta
+        # changes sign, so its stiffness is S K S with S = diag(1, -1); one damper solve
+        k = self.p.damper.clamp_stiffness(omega, 1)
+        return np.stack([k, turned_round(k)], axis=-3)
+
+    def blocks(self, omega, per_variant=None):
+        """``(B or 1, F, nd, 2, 2)`` damper clamp stiffnesses at omega ``(B or 1, F)`` (from
+        :meth:`variant_blocks` if given)."""
+        if per_variant is None:
+            per_variant = self.variant_blocks(omega)
         b, f, v = self.variant.shape[0], per_variant.shape[1], per_variant.shape[2]
         # each layout's damper j at frequency k is the block (k, variant[j]) of its row: one
         # flat take (fancy indexing on three axes costs about 1.5x more)
@@ -290,7 +297,6 @@ class _Evaluator:
         c = span.conductor
         omega = TWO_PI * f_hz
         law = p.excitation.damping
-        blocks = self.blocks(omega)
         points, dist = self.loads(f_hz)
         zeta = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), span.tension_n)
         if law.amplitude_dependent:
@@ -303,13 +309,20 @@ class _Evaluator:
         # the compiled grid pass covers the slopes and the amplitude (its bound or exact)
         grid_ok = dist is None and wanted <= GRID_PASS_QUANTITIES
         amplitude = law.amplitude_dependent or "amplitude_over_diameter" in wanted
+        # the compiled passes index the damper's two orientations' blocks; the array code
+        # takes one block per damper
+        per_variant = self.variant_blocks(omega)
+        if grid_ok:
+            blocks, variant = per_variant, self.variant
+        else:
+            blocks, variant = self.blocks(omega, per_variant), None
 
         def solve_at(z, exact_amplitude=True, columns=None):
             if grid_ok:  # compiled, the amplitude exact only in the columns asked for
                 return _batch.solve_grid(c, span.tension_n, self.positions, self.damper_nodes,
                                          blocks, omega, 2.0 * z, points, k_support,
                                          amplitude=amplitude, exact=exact_amplitude,
-                                         exact_columns=columns)
+                                         exact_columns=columns, damper_variant=variant)
             return _batch.solve(c, span.tension_n, self.positions, self.damper_nodes, blocks,
                                 omega, 2.0 * z, points, dist, k_support)
 
@@ -319,14 +332,14 @@ class _Evaluator:
             # each point to its own fixed point, compiled (None: the law is not a power law)
             fast = _batch.solve_grid_fixed_point(c, span.tension_n, self.positions,
                                                  self.damper_nodes, blocks, f_hz, law, zeta,
-                                                 points, k_support)
+                                                 points, k_support, damper_variant=variant)
         elif law.amplitude_dependent and grid_ok:
             # the same on the exact amplitude, at every column (the damping follows the true
             # antinode amplitude wherever the amplitude must be exact)
             fast = _batch.solve_grid_fixed_point(c, span.tension_n, self.positions,
                                                  self.damper_nodes, blocks, f_hz, law, zeta,
                                                  points, k_support, tol=0.1 * FIXED_POINT_TOL,
-                                                 exact=True)
+                                                 exact=True, damper_variant=variant)
         if fast is not None:
             sol, amp = fast
         elif law.amplitude_dependent:

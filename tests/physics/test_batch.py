@@ -85,7 +85,11 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
 
     def dense_grid(c, t, pos, nodes, blocks, omega, loss, point_loads=(), support_stiffness=0.0,
                    mass_shift=None, nodal_load=None, amplitude=True, envelope=False,
-                   exact=False, exact_columns=None):
+                   exact=False, exact_columns=None, damper_variant=None):
+        if damper_variant is not None:  # each damper's own block, by plain fancy indexing
+            rows = np.arange(len(pos))[:, None, None] if blocks.shape[0] > 1 else 0
+            cols = np.arange(blocks.shape[1])[None, :, None]
+            blocks = blocks[rows, cols, np.asarray(damper_variant)[:, None, :]]
         return solve(c, t, pos, nodes, blocks, omega, loss, point_loads, None, support_stiffness,
                      mass_shift, nodal_load, method="dense")
 
@@ -205,14 +209,15 @@ def test_compiled_self_damping_fixed_point_is_its_fixed_point(support, monkeypat
     zeta0 = law.damping_ratio(f, np.full(f.shape, 0.1), t)
     passes, solves = ck.fixed_point_pass, {}
 
-    def counted(*args, linear_tol=1e-10):
-        out = passes(*args, linear_tol=linear_tol)
+    def counted(*args, linear_tol=1e-10, **kwargs):
+        out = passes(*args, linear_tol=linear_tol, **kwargs)
         solves[linear_tol] = out["iterations"].mean()
         return out
 
     runs = {}
     for lin in (0.0, 1e-10):
-        monkeypatch.setattr(ck, "fixed_point_pass", lambda *a, lin=lin: counted(*a, linear_tol=lin))
+        monkeypatch.setattr(ck, "fixed_point_pass",
+                            lambda *a, lin=lin, **k: counted(*a, linear_tol=lin, **k))
         runs[lin] = batch.solve_grid_fixed_point(c, t, ev.positions, ev.damper_nodes, blocks, f,
                                                  law, zeta0, loads, support)
     sol, amp = runs[1e-10]
@@ -248,8 +253,8 @@ def test_compiled_exact_self_damping_fixed_point(support, monkeypatch):
     zeta0 = law.damping_ratio(f, np.full(f.shape, 0.1), t)
     passes, exact_solves = ck.fixed_point_exact_pass, []
 
-    def counted(*args):
-        out = passes(*args)
+    def counted(*args, **kwargs):
+        out = passes(*args, **kwargs)
         exact_solves.append(out["exact_solves"])
         return out
 
