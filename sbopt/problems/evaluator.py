@@ -284,12 +284,15 @@ class _Evaluator:
             else np.zeros(f.shape)
         return {k: out[k] for k in wanted}
 
-    def solve(self, f_hz, wanted=QUANTITIES, exact=True, exact_columns=None):
+    def solve(self, f_hz, wanted=QUANTITIES, exact=True, exact_columns=None, zeta_start=None):
         """Per-frequency quantities, dict of ``(B, F)`` arrays, at f_hz ``(B or 1, F)``.
 
         wanted: names from :data:`QUANTITIES`. exact: exact antinode amplitudes (else the fast
         lower bound, enough to locate peaks on a grid). exact_columns: with exact, the columns
         of f_hz whose amplitude must be exact (default all; the others get the lower bound).
+        zeta_start ``(B, F)``: with an amplitude-dependent self-damping law, where its fixed
+        point starts (default the law at 0.1 D peak-to-peak); only the iterations it takes
+        depend on it.
         """
         if self.p.excitation.kind == "ebm":
             return self.solve_ebm(np.asarray(f_hz, dtype=float), wanted, exact, exact_columns)
@@ -300,7 +303,8 @@ class _Evaluator:
         points, dist = self.loads(f_hz)
         zeta = law.damping_ratio(f_hz, np.full(f_hz.shape, 0.1), span.tension_n)
         if law.amplitude_dependent:
-            zeta = np.broadcast_to(zeta, (self.positions.shape[0],) + f_hz.shape[1:]).copy()
+            zeta = np.array(np.broadcast_to(zeta if zeta_start is None else zeta_start,
+                                            (self.positions.shape[0],) + f_hz.shape[1:]))
         k_support = span.support_rotational_stiffness_n_m_per_rad
         amp = None
         wanted = set(wanted)
@@ -451,6 +455,24 @@ def _fatigue_damage(problem: PlacementProblem, grid, slope):
                          fa.time_fraction)
 
 
+def _grid_damping_start(problem, grid, values, f_hz):
+    """``(B, P)`` damping ratios at the refinement frequencies f_hz from the grid's own fixed
+    points (the amplitude-dependent law at the grid's amplitudes, ln zeta interpolated
+    linearly in frequency), where the fixed point then starts; None where the law is
+    constant or the grid has no amplitude."""
+    law = problem.excitation.damping
+    if not law.amplitude_dependent or "amplitude_over_diameter" not in values:
+        return None
+    t = problem.span.tension_n
+    y = 2.0 * values["amplitude_over_diameter"]  # peak-to-peak over D, the law's argument
+    x = np.log(law.damping_ratio(grid[None, :], np.maximum(y, 1e-12), t))  # (B, F)
+    hi = np.clip(np.searchsorted(grid, f_hz), 1, grid.size - 1)
+    w = np.clip((f_hz - grid[hi - 1]) / (grid[hi] - grid[hi - 1]), 0.0, 1.0)
+    lo_x = np.take_along_axis(x, hi - 1, 1)
+    hi_x = np.take_along_axis(x, hi, 1)
+    return np.exp(lo_x + w * (hi_x - lo_x))
+
+
 def _parabola_vertex(f, y):
     """Vertex abscissa of the parabola through three points per row (f, y: ``(..., 3)``)."""
     f0, f1, f2 = f[..., 0], f[..., 1], f[..., 2]
@@ -522,8 +544,10 @@ def evaluate_nominal(problem: PlacementProblem, layouts: Layouts, metrics,
         widths = [f3q.shape[1] for *_, f3q in qs]
         amp_cols = np.concatenate([np.full(wd, q[1] in amp_based) for wd, q in
                                    zip(widths, qs)] + [[q[1] in amp_based for q in brackets]])
-        first_all = ev.solve(np.concatenate([vert, at_max], axis=1), need,
-                             exact_columns=np.flatnonzero(amp_cols))
+        f_first = np.concatenate([vert, at_max], axis=1)
+        start = _grid_damping_start(problem, grid, values, f_first)
+        first_all = ev.solve(f_first, need, exact_columns=np.flatnonzero(amp_cols),
+                             zeta_start=start)
         first = {k: v[:, : vert.shape[1]] for k, v in first_all.items()}
         for q, (name, qty, *_rest) in enumerate(brackets):
             out[name] = first_all[qty][:, vert.shape[1] + q]  # exact at the grid maximum
@@ -545,7 +569,8 @@ def evaluate_nominal(problem: PlacementProblem, layouts: Layouts, metrics,
                                                   np.take_along_axis(py, sel, -1)))
             col += n_p
         vert2 = np.concatenate(second_inputs, axis=1)
-        second = ev.solve(vert2, need, exact_columns=np.flatnonzero(amp_cols[:vert2.shape[1]]))
+        second = ev.solve(vert2, need, exact_columns=np.flatnonzero(amp_cols[:vert2.shape[1]]),
+                          zeta_start=_grid_damping_start(problem, grid, values, vert2))
         col = 0
         for name, qty, valid, f3q in qs:
             n_p = f3q.shape[1]

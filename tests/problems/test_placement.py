@@ -598,3 +598,34 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
                          timeout=600, check=True)
     peak_kib = int(out.stdout.strip().splitlines()[-1])
     assert peak_kib * 1024 < 2 * 2**30, f"peak {peak_kib / 1024:.0f} MiB"
+
+
+def test_eq28_refinement_starts_from_the_grid_fixed_points(monkeypatch):
+    """With the thesis's Eq 2.8 the peak refinement's fixed point starts from the grid's
+    (ln zeta interpolated between the grid points around each refined frequency): the same
+    objectives (to 1e-9, both converged to 1e-10) in fewer iterations than from the law at
+    0.1 D."""
+    import sbopt.physics.chain_kernel as ck
+
+    objs = ("max_clamp_strain_microstrain", "max_amplitude_over_diameter")  # compiled path
+    p = problem(SPAN_366, 370.9, objectives=objs)
+    p = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation,
+                                                              damping=ThesisSelfDamping()))
+    lay = random_layouts(p, 4, seed=5)
+    passes, iterations = ck.fixed_point_exact_pass, []
+
+    def counted(*args, **kwargs):
+        out = passes(*args, **kwargs)
+        iterations.append(out["iterations"].mean())
+        return out
+
+    monkeypatch.setattr(ck, "fixed_point_exact_pass", counted)
+    started = evaluate_layouts(p, lay)
+    with_start = list(iterations)
+    iterations.clear()
+    monkeypatch.setattr(ev_mod, "_grid_damping_start", lambda *a: None)
+    plain = evaluate_layouts(p, lay)
+    for name in objs:
+        np.testing.assert_allclose(started[name], plain[name], rtol=1e-9, atol=0)
+    assert len(with_start) == len(iterations) == 2  # the refinement's two passes
+    assert np.mean(with_start) < 0.8 * np.mean(iterations)
