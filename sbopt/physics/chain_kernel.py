@@ -61,10 +61,10 @@ def _work(n_seg):
     the amplitude bound exp(i arg) of the larger of C+ and C-, b+, b-, 1 / (1 + exp(-2 beta
     c)), then the field coefficients a_s, b_s, a_a, b_a of
     :func:`sbopt.physics.beam._coefficients`); per segment (the circular part's scaling shift,
-    its |C+|, |C-| scaled); per touching point (its upper bound, position, circular envelope,
+    its |C+|, |C-| scaled, the touching points' phase xi0 m); per touching point (its upper bound, position, circular envelope,
     segment, side: 0 nearest the left end, 1 the right)."""
     return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 14), np.complex128),
-            np.empty((n_seg, 3), np.float64), np.empty((2 * n_seg, 5), np.float64))
+            np.empty((n_seg, 4), np.float64), np.empty((2 * n_seg, 5), np.float64))
 
 
 @njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
@@ -288,7 +288,7 @@ def _candidates(lengths, b, al, be, nw, sw, sf, cand, active):
         xi0 = atan2(rel.imag, rel.real) / (2.0 * ar)  # the touching points
         best = max(best, _abs2(w1), _abs2(w2))
         acp, acm = math.sqrt(_abs2(cp)), math.sqrt(_abs2(cm))
-        sf[s, 1], sf[s, 2] = acp, acm
+        sf[s, 1], sf[s, 2], sf[s, 3] = acp, acm, xi0
         bp, bm = b_s + b_a, b_s - b_a
         iden = recip(1.0 + e2)
         # exp(i arg) of the larger wave (see beam._fast_max_abs: the smaller one's phase can
@@ -1044,7 +1044,9 @@ def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
     (where the circular waves align, next to each end), each polished by Newton steps to its
     local maximum (:func:`_polish`). Cheap, and equal to the exact amplitude wherever the
     largest local maximum of |w| is one of these, as it is at a resonance; the exact search
-    (:func:`_exact_amplitude`) certifies it."""
+    (:func:`_exact_amplitude`) certifies it. Takes the field coefficients, exp(-2 beta c),
+    1 / (1 + exp(-2 beta c)) and the touching points' phase from the work arrays
+    :func:`_bound` filled."""
     n_seg = lengths.shape[1]
     ar = al.real
     period = math.pi / ar
@@ -1054,13 +1056,8 @@ def _touching_polished(lengths, b, al, be, nw, sw, sf, n_steps):
     for s in range(n_seg):
         c = 0.5 * lengths[b, s]
         a_s, b_s, a_a, b_a = sw[s, 10], sw[s, 11], sw[s, 12], sw[s, 13]
-        sh = sf[s, 0]
-        cp = 0.5 * (a_s - 1j * a_a)
-        cm = 0.5 * (a_s + 1j * a_a)
-        rel = cm * cp.conjugate()
-        xi0 = atan2(rel.imag, rel.real) / (2.0 * ar)
-        e2bc = cexp(-2.0 * be * c)
-        iden = recip(1.0 + e2bc)
+        e2bc, iden = sw[s, 5], sw[s, 9]
+        sh, xi0 = sf[s, 0], sf[s, 3]
         e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
         cap = min(2.0 * c, period) / 8.0
         for side in range(2):

@@ -455,17 +455,24 @@ def _fatigue_damage(problem: PlacementProblem, grid, slope):
                          fa.time_fraction)
 
 
-def _grid_damping_start(problem, grid, values, f_hz):
-    """``(B, P)`` damping ratios at the refinement frequencies f_hz from the grid's own fixed
-    points (the amplitude-dependent law at the grid's amplitudes, ln zeta interpolated
-    linearly in frequency), where the fixed point then starts; None where the law is
-    constant or the grid has no amplitude."""
+def _grid_log_damping(problem, grid, values):
+    """``(B, F)`` ln zeta of the grid's own fixed points (the amplitude-dependent law at the
+    grid's amplitudes), where the refinement's fixed points start
+    (:func:`_grid_damping_start`); None where the law is constant or the grid has no
+    amplitude."""
     law = problem.excitation.damping
     if not law.amplitude_dependent or "amplitude_over_diameter" not in values:
         return None
-    t = problem.span.tension_n
     y = 2.0 * values["amplitude_over_diameter"]  # peak-to-peak over D, the law's argument
-    x = np.log(law.damping_ratio(grid[None, :], np.maximum(y, 1e-12), t))  # (B, F)
+    return np.log(law.damping_ratio(grid[None, :], np.maximum(y, 1e-12),
+                                    problem.span.tension_n))
+
+
+def _grid_damping_start(grid, x, f_hz):
+    """``(B, P)`` damping ratios at the refinement frequencies f_hz: the grid's ln zeta x
+    (:func:`_grid_log_damping`, or None: then None) interpolated linearly in frequency."""
+    if x is None:
+        return None
     hi = np.clip(np.searchsorted(grid, f_hz), 1, grid.size - 1)
     w = np.clip((f_hz - grid[hi - 1]) / (grid[hi] - grid[hi - 1]), 0.0, 1.0)
     lo_x = np.take_along_axis(x, hi - 1, 1)
@@ -545,9 +552,9 @@ def evaluate_nominal(problem: PlacementProblem, layouts: Layouts, metrics,
         amp_cols = np.concatenate([np.full(wd, q[1] in amp_based) for wd, q in
                                    zip(widths, qs)] + [[q[1] in amp_based for q in brackets]])
         f_first = np.concatenate([vert, at_max], axis=1)
-        start = _grid_damping_start(problem, grid, values, f_first)
+        x_grid = _grid_log_damping(problem, grid, values)
         first_all = ev.solve(f_first, need, exact_columns=np.flatnonzero(amp_cols),
-                             zeta_start=start)
+                             zeta_start=_grid_damping_start(grid, x_grid, f_first))
         first = {k: v[:, : vert.shape[1]] for k, v in first_all.items()}
         for q, (name, qty, *_rest) in enumerate(brackets):
             out[name] = first_all[qty][:, vert.shape[1] + q]  # exact at the grid maximum
@@ -570,7 +577,7 @@ def evaluate_nominal(problem: PlacementProblem, layouts: Layouts, metrics,
             col += n_p
         vert2 = np.concatenate(second_inputs, axis=1)
         second = ev.solve(vert2, need, exact_columns=np.flatnonzero(amp_cols[:vert2.shape[1]]),
-                          zeta_start=_grid_damping_start(problem, grid, values, vert2))
+                          zeta_start=_grid_damping_start(grid, x_grid, vert2))
         col = 0
         for name, qty, valid, f3q in qs:
             n_p = f3q.shape[1]
