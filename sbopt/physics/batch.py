@@ -29,6 +29,11 @@ __all__ = ["assemble", "segments", "chain_solve", "chain_logdet", "solve", "solv
            "solve_grid_fixed_point", "BatchSolution", "GridSolution"]
 
 
+_COMPILED_WAVENUMBERS = True
+"""False: :func:`conductor_wavenumbers` on whole arrays (:func:`sbopt.physics.beam.wavenumbers`,
+the reference, for tests)."""
+
+
 def conductor_wavenumbers(conductor: Conductor, tension_n, omega, loss_factor, mass_shift=None):
     """``alpha, beta`` (1/m) and complex EI (N m^2) with loss factor eta on T and EI.
 
@@ -39,6 +44,12 @@ def conductor_wavenumbers(conductor: Conductor, tension_n, omega, loss_factor, m
     eta = np.asarray(loss_factor, dtype=float)
     shape = np.broadcast_shapes(np.shape(omega), eta.shape, np.shape(mass_shift))
     eta, omega = np.broadcast_to(eta, shape), np.broadcast_to(omega, shape)
+    if _COMPILED_WAVENUMBERS and np.ndim(tension_n) == 0:
+        from sbopt.physics.chain_kernel import wavenumber_pass
+
+        shift = np.broadcast_to(0j if mass_shift is None else mass_shift, shape)
+        return wavenumber_pass(omega, eta, shift, tension_n, conductor.bending_stiffness_n_m2,
+                               conductor.mass_per_length_kg_m)
     t = tension_n * (1.0 + 1j * eta)
     ei = conductor.bending_stiffness_n_m2 * (1.0 + 1j * eta)
     m = conductor.mass_per_length_kg_m

@@ -37,7 +37,7 @@ checks report) instead of raising. With no exception path in a kernel (complex d
 through :func:`sbopt.physics.kernel_math.recip`) numba can prune the reference counting of
 the arrays its helpers take, two atomic operations per array and call."""
 
-__all__ = ["grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points",
+__all__ = ["wavenumber_pass", "grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points",
            "search_points"]
 
 
@@ -72,6 +72,31 @@ def _wavenumbers(t, ei, mw2):
     """alpha, beta (1/m) of ``EI w^(4) - T w" - mw2 w = 0`` (as beam.wavenumbers)."""
     alpha2 = 2.0 * mw2 * recip(t + csqrt(t * t + 4.0 * ei * mw2))
     return csqrt(alpha2), csqrt(alpha2 + t * recip(ei))
+
+
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
+def _wavenumber_pass(omega, eta, shift, tension, bending, mass, alpha, beta, ei):
+    for k in range(omega.shape[0]):
+        loss = complex(1.0, eta[k])
+        eic = bending * loss
+        alpha[k], beta[k] = _wavenumbers(tension * loss, eic,
+                                         mass * omega[k] * omega[k] + shift[k])
+        ei[k] = eic
+
+
+def wavenumber_pass(omega, loss_factor, mass_shift, tension_n, bending_stiffness_n_m2,
+                    mass_per_length_kg_m):
+    """alpha, beta (1/m) and the complex EI (N m^2) of the conductor, element by element
+    (:func:`sbopt.physics.batch.conductor_wavenumbers`): omega rad/s, loss_factor eta (on T
+    and EI) and mass_shift (N/m^2, complex, added to m omega^2), all of one shape."""
+    w = np.ascontiguousarray(omega, dtype=np.float64)
+    shape = w.shape
+    out = [np.empty(w.size, np.complex128) for _ in range(3)]
+    _wavenumber_pass(w.ravel(), np.ascontiguousarray(loss_factor, dtype=np.float64).ravel(),
+                     np.ascontiguousarray(mass_shift, dtype=np.complex128).ravel(),
+                     float(tension_n), float(bending_stiffness_n_m2),
+                     float(mass_per_length_kg_m), *out)
+    return tuple(a.reshape(shape) for a in out)
 
 
 @njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)

@@ -26,6 +26,11 @@ from sbopt.physics.beam import (clamped_clamped_count, segment_field, segment_sq
 __all__ = ["DamperArm", "DoubleBeamDamper", "LumpedDamper", "Damper", "turned_round"]
 
 
+_COMPILED_CLAMP = True
+"""False: :meth:`DoubleBeamDamper.clamp_stiffness` on whole arrays (the reference, for tests);
+True: frequency by frequency in :mod:`sbopt.physics.damper_kernel`."""
+
+
 def _negative_count_sym2(a):
     """Number of negative eigenvalues of real symmetric 2x2 matrices ``(..., 2, 2)``."""
     a = np.real(a)
@@ -148,6 +153,16 @@ class DoubleBeamDamper:
         """2x2 dynamic stiffness at ``(W, theta)``, shape ``omega.shape + (2, 2)``."""
         omega = np.asarray(omega, dtype=float)
         eta = 0.0 if undamped else self.messenger_loss_factor
+        w2 = omega**2
+        inertia = self.clamp_height_m**2 * self.suspended_mass_kg + self.clamp_rotary_inertia_kg_m2
+        if _COMPILED_CLAMP:
+            from sbopt.physics.damper_kernel import clamp_stiffness_pass
+
+            return clamp_stiffness_pass(omega, [
+                (sgn, arm.messenger_bending_stiffness_n_m2, eta,
+                 arm.messenger_mass_per_length_kg_m, arm.messenger_length_m, arm.mass_kg,
+                 arm.rotary_inertia_kg_m2) for arm, sgn in self.arms(inboard_sign)],
+                self.clamp_mass_kg, inertia)
         d = np.zeros(omega.shape + (2, 2), dtype=complex)
         for arm, sgn in self.arms(inboard_sign):
             dr, _ = arm.root_stiffness(omega, eta)
@@ -155,11 +170,8 @@ class DoubleBeamDamper:
             d[..., 0, 1] += sgn * dr[..., 0, 1]
             d[..., 1, 0] += sgn * dr[..., 1, 0]
             d[..., 1, 1] += dr[..., 1, 1]
-        w2 = omega**2
         d[..., 0, 0] -= w2 * self.clamp_mass_kg
-        d[..., 1, 1] -= w2 * (
-            self.clamp_height_m**2 * self.suspended_mass_kg + self.clamp_rotary_inertia_kg_m2
-        )
+        d[..., 1, 1] -= w2 * inertia
         return d
 
     def internal_count(self, omega, inboard_sign: int = 1):

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import sbopt.physics.batch as batch
+import sbopt.physics.dampers as dampers
 import sbopt.physics.ebm_coupled as ebm_coupled
 from sbopt.io.problem_file import load_problem
 from sbopt.physics.conductor import Conductor
@@ -98,6 +99,8 @@ def test_placement_objectives_unchanged(name, support, monkeypatch):
     monkeypatch.setattr(batch, "solve_grid_fixed_point", lambda *a, **k: None)
     monkeypatch.setattr(ebm_coupled, "_ARRAY_NEWTON", True)
     monkeypatch.setattr(ebm_coupled, "_COMPILED_BALANCE", False)
+    monkeypatch.setattr(batch, "_COMPILED_WAVENUMBERS", False)
+    monkeypatch.setattr(dampers, "_COMPILED_CLAMP", False)
     monkeypatch.setattr(ebm_coupled, "_characteristic",
                         lambda *a, **k: char(*a, **{**k, "method": "dense"}))
     dense = evaluate_designs(p, designs)
@@ -358,3 +361,20 @@ def test_compiled_field_points_equal_the_array_formula(seed, n_der):
     ref = _field_xi_array(alpha, beta, c, shift, *coef, xi, offset, ders)
     for g, r in zip(got, ref):
         assert np.allclose(g, r, rtol=1e-12, atol=1e-12 * np.abs(r).max())
+
+
+@pytest.mark.parametrize("shifted", [False, True])
+def test_compiled_wavenumbers_equal_the_array_code(shifted, monkeypatch):
+    """conductor_wavenumbers element by element (compiled) against beam.wavenumbers on whole
+    arrays, with loss factors and a complex mass shift, broadcast shapes kept."""
+    rng = np.random.default_rng(5)
+    omega = 2 * np.pi * rng.uniform(0.5, 200.0, (6, 40))
+    eta = rng.uniform(0.0, 0.1, (1, 40))
+    mu = (rng.normal(size=(6, 40)) + 1j * rng.uniform(0, 1, (6, 40))) * 0.1 * 1.6 * omega**2 \
+        if shifted else None
+    fast = batch.conductor_wavenumbers(DRAKE, 28000.0, omega, eta, mu)
+    monkeypatch.setattr(batch, "_COMPILED_WAVENUMBERS", False)
+    ref = batch.conductor_wavenumbers(DRAKE, 28000.0, omega, eta, mu)
+    for a, b in zip(fast, ref):
+        assert a.shape == b.shape == omega.shape
+        assert np.allclose(a, b, rtol=1e-14, atol=0)
