@@ -20,9 +20,15 @@ import math
 import numpy as np
 from numba import njit
 
-from sbopt.physics.chain_kernel import _FAST
+from sbopt.physics.kernel_math import _FAST
 
 __all__ = ["balance_pass", "loop_moments"]
+
+_INLINED_SOURCES = {"kernel_math.py": "3bd027b52c9f3b97"}
+"""sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
+numba's disk cache checks only this file's own time stamp, so a change to one of them alone
+would leave stale machine code in the cache; tests/physics/test_kernel_math.py fails until
+these are updated, and updating them changes this file, which invalidates its cache."""
 
 
 def _exponents(exponents):

@@ -26,6 +26,12 @@ from numba import njit
 
 from sbopt.physics.kernel_math import atan2, cexp, csqrt, recip, sincos
 
+_INLINED_SOURCES = {"kernel_math.py": "3bd027b52c9f3b97"}
+"""sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
+numba's disk cache checks only this file's own time stamp, so a change to one of them alone
+would leave stale machine code in the cache; tests/physics/test_kernel_math.py fails until
+these are updated, and updating them changes this file, which invalidates its cache."""
+
 _LN2 = math.log(2.0)
 _FAST = {"contract", "arcp"}
 """numba's fastmath flags: fused multiply-adds and division by a reciprocal only (a last-bit

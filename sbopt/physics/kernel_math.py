@@ -130,7 +130,13 @@ def atan2(y, x):
 
 @njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def recip(z):
-    """1 / z of a complex z (inf or NaN at 0, no exception)."""
+    """1 / z of a complex z (inf or NaN at 0, no exception). One division, conj(z) / |z|^2,
+    where |z|^2 is far from overflow and underflow (the kernels' every case: a division's
+    latency was a quarter of a grid point's solve with two); else scaled first."""
+    s = z.real * z.real + z.imag * z.imag
+    if 1e-290 < s < 1e290:
+        d = 1.0 / s
+        return complex(z.real * d, -z.imag * d)
     size = abs(z.real) + abs(z.imag)
     inv = 1.0 / size
     a, b = z.real * inv, z.imag * inv

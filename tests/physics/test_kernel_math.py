@@ -113,3 +113,20 @@ def test_recip_within_three_ulp_and_without_an_exception_at_zero():
     assert np.all(np.abs(got - want) <= 3 * EPS * np.abs(want))
     zero = _eval(4, [0.0], [0.0])[0]
     assert not np.isfinite(zero)
+
+
+@pytest.mark.parametrize("module", ["chain_kernel", "balance_kernel", "damper_kernel"])
+def test_inlined_sources_are_recorded_so_the_disk_cache_cannot_go_stale(module):
+    """numba's cache knows a kernel file's own time stamp only: each kernel file records the
+    hashes of the files it inlines, so a change there must change it too."""
+    import hashlib
+    import importlib
+    from pathlib import Path
+
+    mod = importlib.import_module(f"sbopt.physics.{module}")
+    folder = Path(mod.__file__).parent
+    for name, recorded in mod._INLINED_SOURCES.items():
+        text = (folder / name).read_bytes().replace(b"\r\n", b"\n")  # (a Windows checkout)
+        actual = hashlib.sha256(text).hexdigest()[:16]
+        assert actual == recorded, (f"{name} changed: set _INLINED_SOURCES[{name!r}] in "
+                                    f"{module}.py to {actual!r}")
