@@ -666,6 +666,58 @@ def _newton_pass(lengths, omega, mu0, scale, cap, tension, bending, mass, nodes,
         it_out[r] = it
 
 
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
+def _start_pass(n_mode, rows_b, rows_f, positions, nodes, blocks, omega, spacing, tension,
+                bending, mass, out):
+    n_pos = positions.shape[1]
+    for k in range(n_mode.shape[0]):
+        b, f = rows_b[k], rows_f[k]
+        bw = b if omega.shape[0] > 1 else 0
+        bb = b if blocks.shape[0] > 1 else 0
+        length = positions[b, n_pos - 1]
+        a = n_mode[k] * math.pi / length
+        w = omega[bw, f]
+        mu0 = bending * a ** 4 + tension * a ** 2 - mass * w ** 2
+        d = 0j
+        for j in range(nodes.shape[1]):
+            sn, cs = sincos(a * positions[b, nodes[b, j]])
+            v0, v1 = sn, a * cs
+            d += (v0 * (blocks[bb, f, j, 0, 0] * v0 + blocks[bb, f, j, 0, 1] * v1)
+                  + v1 * (blocks[bb, f, j, 1, 0] * v0 + blocks[bb, f, j, 1, 1] * v1))
+        d = d * (1.0 / (0.5 * length))
+        cap = 0.5 * spacing[b, f]
+        size = _cabs(d)
+        if size > cap:
+            d = d * (cap / max(size, 1e-300))
+        out[k] = mu0 + d
+
+
+def start_pass(n_mode, rows_b, rows_f, positions_m, damper_nodes, damper_blocks, omega,
+               spacing, tension_n, bending_stiffness_n_m2, mass_per_length_kg_m):
+    """The coupled EBM's secant starts (:func:`sbopt.physics.ebm_coupled.coupled_shapes`, the
+    same formula): bare pinned mode n_mode ``(R,)`` of layout rows_b at frequency column
+    rows_f, its mass shift ``EI a^4 + T a^2 - m omega^2`` (N/m^2) moved by the dampers to
+    first order, ``sum v^T D v / (L / 2)``, capped at half the spacing. positions_m ``(B,
+    N)``; damper_nodes ``(B, nd)``; damper_blocks ``(B or 1, F, nd, 2, 2)``; omega ``(B or
+    1, F)`` rad/s; spacing ``(B, F)`` N/m^2."""
+    blocks = np.asarray(damper_blocks)
+    if blocks.shape[0] > 1 and blocks.strides[0] == 0:  # one frequency grid's, broadcast
+        blocks = blocks[:1]
+    omega = np.asarray(omega, dtype=np.float64)
+    if omega.shape[0] > 1 and omega.strides[0] == 0:
+        omega = omega[:1]
+    out = np.empty(np.shape(n_mode)[0], np.complex128)
+    _start_pass(np.ascontiguousarray(n_mode, dtype=np.float64),
+                np.ascontiguousarray(rows_b, dtype=np.int64),
+                np.ascontiguousarray(rows_f, dtype=np.int64),
+                np.ascontiguousarray(positions_m, dtype=np.float64),
+                np.ascontiguousarray(damper_nodes, dtype=np.int64),
+                np.ascontiguousarray(blocks, dtype=np.complex128), np.ascontiguousarray(omega),
+                np.ascontiguousarray(spacing, dtype=np.float64), float(tension_n),
+                float(bending_stiffness_n_m2), float(mass_per_length_kg_m), out)
+    return out
+
+
 def logdet_pass(lengths_m, omega, mass_shift, tension_n, bending_stiffness_n_m2,
                 mass_per_length_kg_m, damper_nodes, damper_blocks, support_stiffness):
     """The coupled EBM's characteristic function per row, ``(phase, log|.|)`` ``(M,)``: the

@@ -179,3 +179,39 @@ def test_loop_sums_by_moments_equal_the_direct_sums():
     fast = loop_power(None, env, wts, fb, law=LAW, tension_n=t)(y)
     slow = loop_power(lambda a, fa: LAW.power_per_length_w_m(a, fa, t), env, wts, fb)(y)
     assert np.allclose(fast, slow, rtol=1e-12)
+
+
+def test_compiled_starts_are_the_first_order_damper_shift():
+    """chain_kernel.start_pass against the perturbation formula written out here: the bare
+    pinned mode's mass shift EI a^4 + T a^2 - m omega^2 plus sum_j v^T D_j v / (L / 2),
+    v = (sin a x_j, a cos a x_j), capped at half the spacing; rows by (layout, column)."""
+    from sbopt.physics.chain_kernel import start_pass
+
+    rng = np.random.default_rng(3)
+    b, f, t, ei, m = 5, 30, 28000.0, DRAKE.bending_stiffness_n_m2, DRAKE.mass_per_length_kg_m
+    length = rng.uniform(100.0, 400.0, b)
+    x = np.sort(rng.uniform(0.5, 6.0, (b, 2)), axis=1)
+    x[:, 1] = length - x[:, 1]
+    positions = np.column_stack([np.zeros(b), x, length])
+    nodes = np.tile([1, 2], (b, 1))
+    omega = 2 * np.pi * np.sort(rng.uniform(5.0, 40.0, f))[None, :]
+    blocks = (rng.normal(size=(1, f, 2, 2, 2)) + 1j * rng.normal(size=(1, f, 2, 2, 2))) * 50.0
+    blocks = blocks + np.swapaxes(blocks, -1, -2)
+    spacing = rng.uniform(5.0, 50.0, (b, f))
+    rows_b, rows_f = np.nonzero(rng.random((b, f)) < 0.6)
+    n_mode = rng.integers(1, 60, rows_b.size).astype(float)
+    got = start_pass(n_mode, rows_b, rows_f, positions, nodes, blocks, omega, spacing, t, ei, m)
+    capped = 0
+    for k, (i, j) in enumerate(zip(rows_b, rows_f)):
+        a = n_mode[k] * np.pi / length[i]
+        want = ei * a**4 + t * a**2 - m * omega[0, j] ** 2
+        shift = 0j
+        for d in range(2):
+            v = np.array([np.sin(a * x[i, d]), a * np.cos(a * x[i, d])])
+            shift += v @ blocks[0, j, d] @ v
+        shift /= 0.5 * length[i]
+        if abs(shift) > 0.5 * spacing[i, j]:
+            shift *= 0.5 * spacing[i, j] / abs(shift)
+            capped += 1
+        assert abs(got[k] - (want + shift)) <= 1e-12 * (abs(want) + abs(shift) + 1.0)
+    assert 0 < capped < rows_b.size  # both branches
