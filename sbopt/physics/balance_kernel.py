@@ -151,14 +151,16 @@ def _accumulate(e, w, exponents, integer, powers, out, b, f):
 
 
 @njit(cache=True, fastmath=_FAST)
-def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, exponents, integer, out,
-                  e_max):
+def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, xs, ws, exponents, integer,
+                  out, e_max):
     n_b, n_f, n_s = plus.shape
     n_j = exponents.shape[0]
     n_g = xg.shape[0]
     top_int = 0
+    p_max = 0.0
     for j in range(n_j):
         top_int = max(top_int, integer[j])
+        p_max = max(p_max, abs(exponents[j]))
     powers = np.empty(top_int + 1, np.float64)
     powers[0] = 1.0
     for b in range(n_b):
@@ -173,6 +175,10 @@ def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, exponents, int
                 # g1 g2 = exp(-2 shift): one exponential per point where neither that
                 # product nor g1 underflows (|decay xi| <= shift, so g1 >= exp(-2 shift))
                 e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
+                # the powers of an envelope that varies by under 5 % (over the powers taken)
+                # on the segment by the short rule (xs, ws: its error there ~ 3e-7 0.05^8
+                # relative), the largest value at the long rule's points as always
+                short = p_max * abs(ai) * c <= 0.05
                 # the rule is symmetric (point n_g - 1 - k is minus point k, same weight): the
                 # two exponentials at xi serve xi and -xi
                 for k in range(n_g // 2):
@@ -181,12 +187,24 @@ def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, exponents, int
                     g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * xi - sh)
                     w = c * wg[k]
                     e = ap * g1 + am * g2
-                    largest = max(largest, e)
-                    _accumulate(e, w, exponents, integer, powers, out, b, f)
-                    e = ap * g2 + am * g1
-                    largest = max(largest, e)
-                    _accumulate(e, w, exponents, integer, powers, out, b, f)
+                    e_minus = ap * g2 + am * g1
+                    largest = max(largest, e, e_minus)
+                    if not short:
+                        _accumulate(e, w, exponents, integer, powers, out, b, f)
+                        _accumulate(e_minus, w, exponents, integer, powers, out, b, f)
+                for k in range(xs.shape[0] // 2 if short else 0):
+                    xi = c * xs[k]
+                    g1 = math.exp(-ai * xi - sh)
+                    g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * xi - sh)
+                    w = c * ws[k]
+                    _accumulate(ap * g1 + am * g2, w, exponents, integer, powers, out, b, f)
+                    _accumulate(ap * g2 + am * g1, w, exponents, integer, powers, out, b, f)
             e_max[b, f] = largest
+
+
+_SHORT_RULE = 4
+"""Gauss-Legendre points for the powers on a segment where the envelope is nearly constant
+(:func:`loop_moments`)."""
 
 
 def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
@@ -194,6 +212,9 @@ def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
     the envelope ``plus exp(-decay xi - shift) + minus exp(decay xi - shift)`` raised to each
     of exponents ``(J,)``, by the Gauss-Legendre rule gauss = (points, weights) on each
     segment (an even number of points, symmetric), and its largest value at those points.
+    Where the powers vary by under 5 % over a segment (``max |p| |decay| c <= 0.05``, c its
+    half length: the short end segments) they are integrated by a 4-point rule, exact there
+    to about 1e-17 (the reference, :meth:`LoopEnvelope.arrays` summed, uses gauss throughout).
     plus, minus, shift ``(B, F, S)``; decay ``(B, F)`` 1/m; half_length ``(B, S)`` m."""
     if len(gauss[0]) % 2 or not np.allclose(gauss[0], -gauss[0][::-1], rtol=0, atol=1e-15):
         raise ValueError("loop_moments needs a symmetric rule with an even number of points")
@@ -202,6 +223,7 @@ def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
     out = np.empty((b, f, p.size), np.float64)
     e_max = np.empty((b, f), np.float64)
     c64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    xs, ws = np.polynomial.legendre.leggauss(_SHORT_RULE)
     _loop_moments(c64(plus), c64(minus), c64(shift), c64(decay), c64(half_length),
-                  c64(gauss[0]), c64(gauss[1]), p, integer, out, e_max)
+                  c64(gauss[0]), c64(gauss[1]), xs, ws, p, integer, out, e_max)
     return out, e_max

@@ -561,7 +561,20 @@ def _rescaled(z, log_scale):
 
 @njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
-    """The characteristic function ``(phase, log|.|)`` of row r at the mass shift mu_r.
+    """The characteristic function ``(phase, log|.|)`` of row r at the mass shift mu_r
+    (:func:`_det_row`)."""
+    prod, log_abs, singular = _det_row(lengths, r, omega_r, mu_r, tension, bending, mass,
+                                       nodes, blocks, support)
+    size = math.sqrt(_abs2(prod))
+    phase = 0j if singular else prod * (1.0 / size)
+    return phase, -math.inf if singular else log_abs + math.log(size)
+
+
+@njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
+def _det_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, support):
+    """The characteristic function of row r at the mass shift mu_r as ``(z, s, singular)``,
+    its value z exp(s) (z kept near magnitude 1 by powers of 2, s real), singular where a
+    Schur complement's determinant is 0.
 
     The same segments (:func:`_segment`) and block elimination as :func:`_point`, streamed:
     each node's block is assembled, constrained and eliminated as soon as its segments are
@@ -616,9 +629,7 @@ def _logdet_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks
         rr = recip(det)
         q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
         u00, u01, u10, u11 = v00, v01, v10, v11
-    size = math.sqrt(_abs2(prod))
-    phase = 0j if singular else prod * (1.0 / size)
-    return phase, -math.inf if singular else log_abs + math.log(size)
+    return prod, log_abs, singular
 
 
 @njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
@@ -640,24 +651,24 @@ def _newton_pass(lengths, omega, mu0, scale, cap, tension, bending, mass, nodes,
     for r in range(lengths.shape[0]):
         mu = mu0[r]
         prev_mu = mu + 1e-7 * scale[r]  # a forward difference for the first step
-        prev_phase, prev_log = _logdet_row(lengths, r, omega[r], prev_mu, tension, bending,
-                                           mass, nodes, blocks, support)
+        prev_z, prev_s, _ = _det_row(lengths, r, omega[r], prev_mu, tension, bending, mass,
+                                     nodes, blocks, support)
         done = False
         it = 0
         while it < max_iter and not done:  # (no break: see _logdet_row)
             it += 1
-            phase, log_here = _logdet_row(lengths, r, omega[r], mu, tension, bending, mass,
-                                          nodes, blocks, support)
-            at_root = log_here == -math.inf  # F = 0 exactly (a bare span)
-            # F(mu) / F(mu_prev) from the unit phases and the log magnitudes
-            ratio = phase * prev_phase.conjugate() * math.exp(log_here - prev_log)
+            z, s_here, at_root = _det_row(lengths, r, omega[r], mu, tension, bending, mass,
+                                          nodes, blocks, support)  # at_root: F = 0 exactly
+            # F(mu) / F(mu_prev) from the scaled values and their scales (NaN where F(mu_prev)
+            # was 0, which ends the iteration as the step's finiteness check does)
+            ratio = z * recip(prev_z) * math.exp(s_here - prev_s)
             step = -(mu - prev_mu) * ratio * recip(ratio - 1.0)
             size = _cabs(step)
             if size > cap[r]:
                 step = step * (cap[r] / size)
             if at_root or not _finite(step):
                 step = 0j
-            prev_mu, prev_phase, prev_log = mu, phase, log_here
+            prev_mu, prev_z, prev_s = mu, z, s_here
             mu = mu + step
             if at_root or _cabs(step) <= rtol * scale[r] or not _finite(ratio):
                 done = True

@@ -30,6 +30,9 @@ def test_loop_moments_equal_the_gauss_sums(span):
     env, wts = envelope.arrays()
     exponents = (0.0, 1.0, 2.0, 3.0, LAW.l, 0.5)
     fast, e_max = envelope.moments(exponents)
+    # segments on both of the kernel's rules (the short one where 3 |decay| c <= 0.05)
+    k = 3.0 * np.abs(envelope.decay[..., None]) * envelope.half_length[:, None, :]
+    assert np.any(k <= 0.05) and (span is TEST_SPAN or np.any(k > 0.05))
     for j, p in enumerate(exponents):
         ref = np.sum(env**p * wts, axis=(2, 3))
         assert np.allclose(fast[..., j], ref, rtol=1e-13, atol=0), p
