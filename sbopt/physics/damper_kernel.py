@@ -6,7 +6,7 @@ each messenger arm's exact segment stiffness (the chain kernel's segment,
 inertia at the tip, the tip condensed out, the two arms summed in the clamp's frame, and the
 clamp's own inertia. A 1000-frequency response on the 27 m span spent half its time in the
 array form (about 0.4 ms an arm). The array code stays the reference
-(tests/physics/test_dampers.py holds the two together).
+(tests/physics/test_damper_kernel.py holds the two together).
 """
 
 from __future__ import annotations
