@@ -113,6 +113,14 @@ def test_recip_within_three_ulp_and_without_an_exception_at_zero():
     assert np.all(np.abs(got - want) <= 3 * EPS * np.abs(want))
     zero = _eval(4, [0.0], [0.0])[0]
     assert not np.isfinite(zero)
+    # both sides of the one-division path's range (|z|^2 in 1e-290 .. 1e290) and far beyond
+    for lo, hi in [(140, 150), (-150, -140), (280, 304), (-307, -280)]:
+        re = _signed_magnitudes(rng, 2000, lo, hi)
+        im = re * _signed_magnitudes(rng, 2000, -3, 3)
+        got = _eval(4, re, im)
+        want = np.array([1.0 / complex(a, b) for a, b in zip(re, im)])
+        # (beyond 1e290 the reciprocal's parts reach subnormal numbers: a few of their ulp)
+        assert np.all(np.abs(got - want) <= 3 * EPS * np.abs(want) + 1e-320), (lo, hi)
 
 
 @pytest.mark.parametrize("module", ["chain_kernel", "balance_kernel", "damper_kernel"])
