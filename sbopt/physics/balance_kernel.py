@@ -24,7 +24,7 @@ from sbopt.physics.kernel_math import _FAST
 
 __all__ = ["balance_pass", "loop_moments"]
 
-_INLINED_SOURCES = {"kernel_math.py": "3bd027b52c9f3b97"}
+_INLINED_SOURCES = {"kernel_math.py": "e300eb9f6dcb9914"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/test_kernel_math.py fails until
@@ -150,6 +150,16 @@ def _accumulate(e, w, exponents, integer, powers, out, b, f):
             out[b, f, j] += w * math.exp(exponents[j] * le)
 
 
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _envelope_pair(ap, am, ai, sh, e2sh, xi):
+    """The envelope ``ap exp(-ai x - sh) + am exp(ai x - sh)`` at x = xi and x = -xi: g1 g2 =
+    exp(-2 shift) (e2sh), so one exponential serves both where neither that product nor g1
+    underflows (|ai xi| <= shift, so g1 >= exp(-2 shift)); e2sh = 0: both directly."""
+    g1 = math.exp(-ai * xi - sh)
+    g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * xi - sh)
+    return ap * g1 + am * g2, ap * g2 + am * g1
+
+
 @njit(cache=True, fastmath=_FAST)
 def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, xs, ws, exponents, integer,
                   out, e_max):
@@ -172,39 +182,29 @@ def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, xs, ws, expone
             for s in range(n_s):
                 c = half_length[b, s]
                 ap, am, sh = plus[b, f, s], minus[b, f, s], shift[b, f, s]
-                # g1 g2 = exp(-2 shift): one exponential per point where neither that
-                # product nor g1 underflows (|decay xi| <= shift, so g1 >= exp(-2 shift))
-                e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0
+                e2sh = math.exp(-2.0 * sh) if sh < 300.0 else 0.0  # (_envelope_pair)
                 # the powers of an envelope that varies by under 5 % (over the powers taken)
                 # on the segment by the short rule (xs, ws: its error there ~ 3e-7 0.05^8
                 # relative), the largest value at the long rule's points as always
                 short = p_max * abs(ai) * c <= 0.05
-                # the rule is symmetric (point n_g - 1 - k is minus point k, same weight): the
-                # two exponentials at xi serve xi and -xi
+                # the rules are symmetric (point n - 1 - k is minus point k, same weight): each
+                # pair of points from one call
                 for k in range(n_g // 2):
-                    xi = c * xg[k]
-                    g1 = math.exp(-ai * xi - sh)
-                    g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * xi - sh)
-                    w = c * wg[k]
-                    e = ap * g1 + am * g2
-                    e_minus = ap * g2 + am * g1
+                    e, e_minus = _envelope_pair(ap, am, ai, sh, e2sh, c * xg[k])
                     largest = max(largest, e, e_minus)
                     if not short:
-                        _accumulate(e, w, exponents, integer, powers, out, b, f)
-                        _accumulate(e_minus, w, exponents, integer, powers, out, b, f)
+                        _accumulate(e, c * wg[k], exponents, integer, powers, out, b, f)
+                        _accumulate(e_minus, c * wg[k], exponents, integer, powers, out, b, f)
                 for k in range(xs.shape[0] // 2 if short else 0):
-                    xi = c * xs[k]
-                    g1 = math.exp(-ai * xi - sh)
-                    g2 = e2sh / g1 if e2sh > 0.0 and g1 > 1e-250 else math.exp(ai * xi - sh)
-                    w = c * ws[k]
-                    _accumulate(ap * g1 + am * g2, w, exponents, integer, powers, out, b, f)
-                    _accumulate(ap * g2 + am * g1, w, exponents, integer, powers, out, b, f)
+                    e, e_minus = _envelope_pair(ap, am, ai, sh, e2sh, c * xs[k])
+                    _accumulate(e, c * ws[k], exponents, integer, powers, out, b, f)
+                    _accumulate(e_minus, c * ws[k], exponents, integer, powers, out, b, f)
             e_max[b, f] = largest
 
 
-_SHORT_RULE = 4
-"""Gauss-Legendre points for the powers on a segment where the envelope is nearly constant
-(:func:`loop_moments`)."""
+_SHORT_GAUSS = np.polynomial.legendre.leggauss(4)
+"""The 4-point Gauss-Legendre rule for the powers on a segment where the envelope is nearly
+constant (:func:`loop_moments`)."""
 
 
 def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
@@ -223,7 +223,7 @@ def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
     out = np.empty((b, f, p.size), np.float64)
     e_max = np.empty((b, f), np.float64)
     c64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
-    xs, ws = np.polynomial.legendre.leggauss(_SHORT_RULE)
+    xs, ws = _SHORT_GAUSS
     _loop_moments(c64(plus), c64(minus), c64(shift), c64(decay), c64(half_length),
                   c64(gauss[0]), c64(gauss[1]), xs, ws, p, integer, out, e_max)
     return out, e_max

@@ -24,27 +24,18 @@ import math
 import numpy as np
 from numba import njit
 
-from sbopt.physics.kernel_math import atan2, cexp, csqrt, recip, sincos
+from sbopt.physics.kernel_math import _FAST, _NUMPY, atan2, cexp, csqrt, recip, sincos
 
-_INLINED_SOURCES = {"kernel_math.py": "3bd027b52c9f3b97"}
+_INLINED_SOURCES = {"kernel_math.py": "e300eb9f6dcb9914"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/test_kernel_math.py fails until
 these are updated, and updating them changes this file, which invalidates its cache."""
 
 _LN2 = math.log(2.0)
-_FAST = {"contract", "arcp"}
-"""numba's fastmath flags: fused multiply-adds and division by a reciprocal only (a last-bit
-change; no assumption about NaN, infinity or the sign of zero, which the branch cuts of the
-complex square roots and the convergence tests rely on)."""
-_NUMPY = "numpy"
-"""numba's error model: a division by zero gives inf or NaN (which the callers' finiteness
-checks report) instead of raising. With no exception path in a kernel (complex divisions go
-through :func:`sbopt.physics.kernel_math.recip`) numba can prune the reference counting of
-the arrays its helpers take, two atomic operations per array and call."""
 
-__all__ = ["wavenumber_pass", "grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass", "field_points",
-           "search_points"]
+__all__ = ["wavenumber_pass", "grid_pass", "fixed_point_pass", "logdet_pass", "newton_pass",
+           "start_pass", "field_points", "search_points"]
 
 
 @njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
@@ -56,7 +47,7 @@ def _abs2(z):
 def _cabs(z):
     """|z| as sqrt(Re^2 + Im^2): the C library's hypot (numba's abs) costs several times more,
     and no magnitude here comes near overflow."""
-    return math.sqrt(z.real * z.real + z.imag * z.imag)
+    return math.sqrt(_abs2(z))
 
 
 @njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
@@ -67,8 +58,9 @@ def _work(n_seg):
     the amplitude bound exp(i arg) of the larger of C+ and C-, b+, b-, 1 / (1 + exp(-2 beta
     c)), then the field coefficients a_s, b_s, a_a, b_a of
     :func:`sbopt.physics.beam._coefficients`); per segment (the circular part's scaling shift,
-    its |C+|, |C-| scaled, the touching points' phase xi0 m); per touching point (its upper bound, position, circular envelope,
-    segment, side: 0 nearest the left end, 1 the right)."""
+    its |C+|, |C-| scaled, the touching points' phase xi0 m); per touching point (its upper
+    bound, position, circular envelope, segment, side: 0 nearest the left end, 1 the
+    right)."""
     return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 14), np.complex128),
             np.empty((n_seg, 4), np.float64), np.empty((2 * n_seg, 5), np.float64))
 

@@ -16,12 +16,12 @@ import math
 import numpy as np
 from numba import njit
 
-from sbopt.physics.chain_kernel import _FAST, _NUMPY, _segment
-from sbopt.physics.kernel_math import csqrt, recip
+from sbopt.physics.chain_kernel import _segment
+from sbopt.physics.kernel_math import _FAST, _NUMPY, csqrt, recip
 
 __all__ = ["clamp_stiffness_pass"]
 
-_INLINED_SOURCES = {"kernel_math.py": "3bd027b52c9f3b97", "chain_kernel.py": "e59d599a51c9d7d5"}
+_INLINED_SOURCES = {"kernel_math.py": "e300eb9f6dcb9914", "chain_kernel.py": "dec1db21d5184b4a"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/test_kernel_math.py fails until

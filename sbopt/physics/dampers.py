@@ -153,7 +153,6 @@ class DoubleBeamDamper:
         """2x2 dynamic stiffness at ``(W, theta)``, shape ``omega.shape + (2, 2)``."""
         omega = np.asarray(omega, dtype=float)
         eta = 0.0 if undamped else self.messenger_loss_factor
-        w2 = omega**2
         inertia = self.clamp_height_m**2 * self.suspended_mass_kg + self.clamp_rotary_inertia_kg_m2
         if _COMPILED_CLAMP:
             from sbopt.physics.damper_kernel import clamp_stiffness_pass
@@ -170,6 +169,7 @@ class DoubleBeamDamper:
             d[..., 0, 1] += sgn * dr[..., 0, 1]
             d[..., 1, 0] += sgn * dr[..., 1, 0]
             d[..., 1, 1] += dr[..., 1, 1]
+        w2 = omega**2
         d[..., 0, 0] -= w2 * self.clamp_mass_kg
         d[..., 1, 1] -= w2 * inertia
         return d

@@ -262,8 +262,7 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
             n_flat = n_flat.ravel() if rows is None else n_flat[rows]
             return start_pass(n_flat, rb, rf, positions_m,
                               np.asarray(damper_nodes).reshape(b_count, -1), damper_blocks,
-                              np.broadcast_to(omega, (omega.shape[0],) + shape[1:]),
-                              spacing, t, ei, m)
+                              w, spacing, t, ei, m)
         a_n = take(np.broadcast_to(n_mode * np.pi / length, shape), rows)
         mu0 = (ei * a_n**4 + t * a_n**2 - m * take(w, rows) ** 2).astype(complex)
         if nodes.shape[-1]:

@@ -13,8 +13,10 @@ The reduction is exact for ``|x| < 2**20 pi/2``; beyond ``1e5`` rad (and for NaN
 infinity) both call the C library. :func:`atan2` is fdlibm's ``atan`` (s_atan.c: the
 reduction to |t| < 7/16 by atan(1/2) and atan(1), its 11-term polynomial) on
 ``min(|x|, |y|) / max(|x|, |y|)``, then the octant; the C library's for zeros, NaN and
-infinity. :func:`csqrt` is the principal complex square root. :func:`recip` is ``1 / z`` in real arithmetic (scaled by ``|Re z| + |Im z|``,
-within 3 ulp), without the exception numba's complex division raises at zero. None of them
+infinity. :func:`csqrt` is the principal complex square root. :func:`recip` is ``1 / z`` in
+real arithmetic (one division, ``conj(z) / |z|^2``, where ``|z|^2`` is far from overflow and
+underflow, else scaled by ``|Re z| + |Im z|`` first; within 3 ulp), without the exception
+numba's complex division raises at zero. None of them
 has an exception path (numba's complex division, cmath.sqrt and cmath.exp have one): an
 exception path in a kernel keeps numba from pruning the reference counting of its arrays,
 two atomic operations per array and call.
@@ -26,8 +28,15 @@ import math
 
 from numba import njit
 
-_FAST = {"contract", "arcp"}  # as chain_kernel: no assumption about NaN or infinity
-_NUMPY = "numpy"  # error model: a division by zero gives inf or NaN, no exception
+_FAST = {"contract", "arcp"}
+"""numba's fastmath flags for every kernel: fused multiply-adds and division by a reciprocal
+only (a last-bit change; no assumption about NaN, infinity or the sign of zero, which the
+branch cuts of the complex square roots and the convergence tests rely on)."""
+_NUMPY = "numpy"
+"""numba's error model for every kernel: a division by zero gives inf or NaN (which the
+callers' finiteness checks report) instead of raising. With no exception path in a kernel
+(complex divisions go through :func:`recip`) numba can prune the reference counting of the
+arrays its helpers take, two atomic operations per array and call."""
 
 _TWO_OVER_PI = 6.36619772367581382433e-01
 # pi/2 in three parts (fdlibm e_rem_pio2.c: pio2_1, pio2_2, pio2_3; 33 bits each, so n * part
