@@ -188,8 +188,10 @@ def _loop_moments(plus, minus, shift, decay, half_length, xg, wg, xs, ws, expone
                 # relative), the largest value at the long rule's points as always
                 short = p_max * abs(ai) * c <= 0.05
                 # the rules are symmetric (point n - 1 - k is minus point k, same weight): each
-                # pair of points from one call
-                for k in range(n_g // 2):
+                # pair of points from one call. The envelope is convex (ap, am >= 0), so its
+                # largest value at the points is at the outermost pair: on a short segment
+                # that pair alone
+                for k in range(1 if short else n_g // 2):
                     e, e_minus = _envelope_pair(ap, am, ai, sh, e2sh, c * xg[k])
                     largest = max(largest, e, e_minus)
                     if not short:
@@ -211,11 +213,14 @@ def loop_moments(plus, minus, shift, decay, half_length, gauss, exponents):
     """``(moments (B, F, J), largest envelope (B, F))``: the integrals over the segments of
     the envelope ``plus exp(-decay xi - shift) + minus exp(decay xi - shift)`` raised to each
     of exponents ``(J,)``, by the Gauss-Legendre rule gauss = (points, weights) on each
-    segment (an even number of points, symmetric), and its largest value at those points.
+    segment (an even number of points, symmetric), and its largest value at those points
+    (the outermost pair's: the envelope is convex, plus and minus being >= 0).
     Where the powers vary by under 5 % over a segment (``max |p| |decay| c <= 0.05``, c its
     half length: the short end segments) they are integrated by a 4-point rule, exact there
     to about 1e-17 (the reference, :meth:`LoopEnvelope.arrays` summed, uses gauss throughout).
     plus, minus, shift ``(B, F, S)``; decay ``(B, F)`` 1/m; half_length ``(B, S)`` m."""
+    order = np.argsort(gauss[0], kind="stable")  # ascending: the outermost pair first
+    gauss = (np.asarray(gauss[0])[order], np.asarray(gauss[1])[order])
     if len(gauss[0]) % 2 or not np.allclose(gauss[0], -gauss[0][::-1], rtol=0, atol=1e-15):
         raise ValueError("loop_moments needs a symmetric rule with an even number of points")
     p, integer = _exponents(exponents)

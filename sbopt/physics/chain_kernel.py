@@ -611,15 +611,32 @@ def _det_row(lengths, r, omega_r, mu_r, tension, bending, mass, nodes, blocks, s
             (a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10,
              v11) = _held(a00, a01, a10, a11, u00, u01, u10, u11, v00, v01, v10, v11, i > 0,
                           elastic, clamped, support)
-        s00, s01, s10, s11 = a00, a01, a10, a11
-        if i > 0:
-            s00, s01, s10, s11 = _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10,
-                                        q11)[:4]
-        det = s00 * s11 - s01 * s10
+        # The end nodes' held rows and columns are zeros and ones (_held): the terms of the
+        # elimination they take out are written out below, the same values as _schur's.
+        if i == 0:  # a = [[1, 0], [0, a11]] (a11 = 1 if clamped)
+            det = a11
+            rr = recip(det)
+            q00, q01, q10, q11 = 0j, 0j, 0j, rr  # (q00 = 1 only ever multiplies u00 = u01 = 0)
+        elif i == n - 1:  # u00 = u10 = 0 and a = [[1, 0], [0, a11]]: only s11 is not 0 or 1
+            if clamped:
+                det = a11
+            else:
+                m10 = u01 * q00 + u11 * q10
+                m11 = u01 * q01 + u11 * q11
+                det = a11 - (m10 * u01 + m11 * u11)
+        else:
+            if i == 1:  # after the left end: u00 = u01 = 0, q01 = q10 = 0
+                m01, m11 = u10 * q11, u11 * q11
+                s00, s01 = a00 - m01 * u10, a01 - m01 * u11
+                s10, s11 = a10 - m11 * u10, a11 - m11 * u11
+            else:
+                s00, s01, s10, s11 = _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01,
+                                            q10, q11)[:4]
+            det = s00 * s11 - s01 * s10
+            rr = recip(det)
+            q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
         singular = singular or det == 0.0
         prod, log_abs = _rescaled(prod * det, log_abs)
-        rr = recip(det)
-        q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
         u00, u01, u10, u11 = v00, v01, v10, v11
     return prod, log_abs, singular
 

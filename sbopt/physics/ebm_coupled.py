@@ -69,7 +69,8 @@ class CoupledShapes:
 
 
 def _probe(n_dofs, held, shape):
-    """A probe load on every free dof (weights that no mode shape is orthogonal to)."""
+    """A probe load ``shape + (n_dofs,)`` on every free dof (weights that no mode shape is
+    orthogonal to; the same at every entry, so the grid pass takes it as ``(1, 1, n_dofs)``)."""
     b = np.zeros(shape + (n_dofs,), dtype=complex)
     free = [i for i in range(n_dofs) if i not in held]
     if not free:
@@ -313,7 +314,7 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
                      exact_columns=exact_columns) if not fields else _batch.solve
     sol = solver(conductor, tension_n, positions_m, damper_nodes, damper_blocks, omega,
                  0.0, support_stiffness=support_stiffness, mass_shift=mu + 1e-12 * scale,
-                 nodal_load=_probe(2 * n, held, shape))
+                 nodal_load=_probe(2 * n, held, shape if fields else (1, 1)))
     amax = sol.antinode_amplitude(exact, exact_columns)
     if isinstance(sol, _batch.GridSolution):  # everything it carries scales with the shape
         sol = replace(sol, nodal=sol.nodal / amax[..., None],

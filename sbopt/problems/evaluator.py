@@ -168,15 +168,19 @@ class _Evaluator:
 
     def _clamp_motion(self, nodal):
         """``(B, F, nd, 2)`` clamp dofs (w, theta) of every damper from nodal ``(B, F, 2N)``."""
-        rows = np.arange(nodal.shape[0])[:, None, None, None]
-        cols = np.arange(nodal.shape[1])[None, :, None, None]
-        return nodal[rows, cols, 2 * self.damper_nodes[:, None, :, None] + np.arange(2)]
+        dofs = (2 * self.damper_nodes[:, None, :, None] + np.arange(2)).reshape(
+            nodal.shape[0], 1, -1)
+        return np.take_along_axis(nodal, dofs, axis=-1).reshape(
+            nodal.shape[:2] + self.damper_nodes.shape[1:] + (2,))
 
     def _damper_power(self, omega, blocks, q):
         """``(B, F, nd)`` power (W) each damper dissipates, ``1/2 omega Im(q^H D q)``, from the
         clamp motions q ``(B, F, nd, 2)``."""
-        return 0.5 * omega[..., None] * np.imag(
-            np.einsum("bfji,bfjik,bfjk->bfj", np.conj(q), blocks, q))
+        w, t = q[..., 0], q[..., 1]
+        d = blocks
+        q_dq = (np.conj(w) * (d[..., 0, 0] * w + d[..., 0, 1] * t)
+                + np.conj(t) * (d[..., 1, 0] * w + d[..., 1, 1] * t))
+        return 0.5 * omega[..., None] * q_dq.imag
 
     def solve_ebm(self, f_hz, wanted, exact=True, exact_columns=None):
         """Energy balance per layout and frequency (see :mod:`sbopt.physics.ebm`): the exact
