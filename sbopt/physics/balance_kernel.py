@@ -3,8 +3,10 @@
 - :func:`balance_pass`: per (layout, frequency) row, the largest root of a sum of powers
   ``sum_j c_j y^p_j`` (W) in the antinode scale y, as
   :func:`sbopt.physics.ebm_coupled.balance_loops` finds it with whole arrays (the reference):
-  the same log grid, the same bracket (the largest sign change from + to -), the same Illinois
-  steps in log y, each row stopping at its own convergence.
+  the same log grid and the same bracket (the largest sign change from + to -), then Newton
+  steps in log y (the derivative from the same powers, bisection where a step would leave the
+  bracket) where the reference takes Illinois steps: about 4 evaluations a row instead of 8,
+  the same root to rounding.
 - :func:`loop_moments`: the integrals over the span of the powers of the loops' crest
   amplitudes, by the Gauss points of :meth:`sbopt.physics.ebm_coupled.LoopEnvelope.arrays`
   (the reference).
@@ -40,19 +42,23 @@ def _exponents(exponents):
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
-def _net(coef, r, exponents, integer, x, powers):
-    """sum_j coef[r, j] y^p_j at y = exp(x), integer exponents by products (powers: work)."""
+def _net_slope(coef, r, exponents, integer, x, powers):
+    """``sum_j coef[r, j] y^p_j`` at y = exp(x), integer exponents by products (powers: work),
+    and its derivative in x, ``sum_j p_j coef[r, j] y^p_j``."""
     y = math.exp(x)
     powers[0] = 1.0
     for i in range(1, powers.shape[0]):
         powers[i] = powers[i - 1] * y
     out = 0.0
+    slope = 0.0
     for j in range(exponents.shape[0]):
         if integer[j] >= 0:
-            out += coef[r, j] * powers[integer[j]]
+            term = coef[r, j] * powers[integer[j]]
         else:
-            out += coef[r, j] * math.exp(exponents[j] * x)
-    return out
+            term = coef[r, j] * math.exp(exponents[j] * x)
+        out += term
+        slope += exponents[j] * term
+    return out, slope
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -96,27 +102,29 @@ def _balance_pass(coef, exponents, integer, y_max, log_ratio, grid_power, max_st
             continue
         lo, hi = lym + log_ratio[last], lym + log_ratio[last + 1]
         hlo, hhi = h[last], h[last + 1]
-        side = 0
-        x = lo
+        # from the regula falsi point, Newton steps in x = log y (h' from the same powers),
+        # kept inside the bracket (bisection where a step would leave it)
+        den = hlo - hhi if hlo != hhi else 1.0
+        x = min(max(lo + (hi - lo) * hlo / den, lo), hi)
+        if not math.isfinite(x):
+            x = 0.5 * (lo + hi)
         for _ in range(max_steps):
-            x_old = x
-            den = hlo - hhi if hlo != hhi else 1.0
-            x = lo + (hi - lo) * hlo / den
-            if not math.isfinite(x):
-                x = 0.5 * (lo + hi)
-            x = min(max(x, lo), hi)
-            hx = _net(coef, r, exponents, integer, x, powers)
+            hx, slope = _net_slope(coef, r, exponents, integer, x, powers)
+            if hx == 0.0:
+                break
             if hx > 0.0:
-                if side == 1:  # Illinois: halve the kept end's value when kept twice
-                    hhi *= 0.5
-                side = 1
-                lo, hlo = x, hx
+                lo = x
             else:
-                if side == -1:
-                    hlo *= 0.5
-                side = -1
-                hi, hhi = x, hx
-            if hi - lo <= 1e-14 or abs(x - x_old) <= 1e-15 or hx == 0.0:
+                hi = x
+            step = -hx / slope
+            if abs(step) <= 1e-12:  # converged: the error after it is ~ step^2
+                x = min(max(x + step, lo), hi)
+                break
+            x_new = x + step
+            if not (lo < x_new < hi):  # (also a NaN step)
+                x_new = 0.5 * (lo + hi)
+            x = x_new
+            if hi - lo <= 1e-14:
                 break
         out[r] = math.exp(x)
 
@@ -124,7 +132,8 @@ def _balance_pass(coef, exponents, integer, y_max, log_ratio, grid_power, max_st
 def balance_pass(coefficients, exponents, y_max_m, n_grid, max_steps):
     """Largest antinode scale y0 (m) where ``sum_j coefficients[r, j] y^exponents[j]`` (W)
     changes sign from + to -, per row ``(R,)``, on the log grid ``y_max geomspace(1e-6, 1,
-    n_grid)`` and then by Illinois steps in log y to rounding; y_max where the sum is still
+    n_grid)`` and then by safeguarded Newton steps in log y to rounding (a step under 1e-12
+    ends it: the error after it is of its square); y_max where the sum is still
     positive at y_max, 0 where it never changes sign. coefficients ``(R, J)`` W/m^p;
     exponents ``(J,)``; y_max_m ``(R,)`` m."""
     coef = np.ascontiguousarray(coefficients, dtype=np.float64)

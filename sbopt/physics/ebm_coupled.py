@@ -537,8 +537,9 @@ def balance_loops(wind_total, loss_total, damper_coefficient, y_max_m, n_grid=40
     No crossing gives 0, and so does an equilibrium below ``1e-6 y_max`` (nanometres: no
     vibration worth the name). When both powers are :class:`PowerSum` exact up to y_max (a
     power-law self-damping, a polynomial wind curve short of its zero), each row is solved
-    compiled, the same steps (:func:`sbopt.physics.balance_kernel.balance_pass`); the array
-    iteration below is the reference.
+    compiled, the same grid and bracket, then Newton steps to the same root
+    (:func:`sbopt.physics.balance_kernel.balance_pass`); the array iteration below is the
+    reference.
     """
     cd = np.asarray(damper_coefficient, dtype=float)
     y_max_m = np.broadcast_to(np.asarray(y_max_m, dtype=float), cd.shape)

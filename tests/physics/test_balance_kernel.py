@@ -162,3 +162,19 @@ def test_grid_pass_envelope_equals_the_array_coefficients():
     for name in ("plus", "minus", "shift", "decay", "half_length"):
         a, b = getattr(fast, name), getattr(ref, name)
         assert np.allclose(a, b, rtol=1e-12, atol=1e-14 * np.abs(b).max()), name
+
+
+@pytest.mark.parametrize("p", [-20.0, -7.5, 8.0, 0.5])
+def test_balance_pass_root_of_a_steep_or_flat_power(p):
+    """``(y / y0)^p - 1`` (p < 0) and ``1 - (y / y0)^p`` (p > 0) change sign from + to - at
+    y0 exactly. For p = -20 the sum is so curved in log y that Newton's step from the regula
+    falsi point leaves the grid bracket in most of these rows, and the pass bisects there
+    (checked when this test was written); p = -7.5 is taken by exp and log, 8 by products; at
+    p = 0.5 it barely moves across a bracket. The root to 1e-13 wherever y0 lies between two
+    grid points."""
+    y_max = np.full(7, 1e-2)
+    y0 = y_max * 10 ** np.linspace(-5.9, -0.1, 7)
+    sign = 1.0 if p < 0 else -1.0
+    coef = np.stack([sign * y0 ** -p, -sign * np.ones(7)], axis=1)
+    got = balance_pass(coef, (p, 0.0), y_max, 40, 80)
+    assert np.allclose(got, y0, rtol=1e-13, atol=0)
