@@ -317,11 +317,12 @@ def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_block
                  nodal_load=_probe(2 * n, held, shape if fields else (1, 1)))
     amax = sol.antinode_amplitude(exact, exact_columns)
     if isinstance(sol, _batch.GridSolution):  # everything it carries scales with the shape
-        sol = replace(sol, nodal=sol.nodal / amax[..., None],
-                      end_curvature=sol.end_curvature / amax[..., None],
-                      fast_amplitude=sol.fast_amplitude / amax,
-                      crest=sol.crest / amax[..., None, None],
-                      loop_slope=sol.loop_slope / amax[..., None])
+        inv = 1.0 / amax  # (numpy divides a complex array by a real one as by a complex one)
+        sol = replace(sol, nodal=sol.nodal * inv[..., None],
+                      end_curvature=sol.end_curvature * inv[..., None],
+                      fast_amplitude=sol.fast_amplitude * inv,
+                      crest=sol.crest * inv[..., None, None],
+                      loop_slope=sol.loop_slope * inv[..., None])
     else:
         sol = replace(sol, nodal=sol.nodal / amax[..., None])
     return CoupledShapes(sol, mu, steps)

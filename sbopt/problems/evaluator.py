@@ -168,10 +168,9 @@ class _Evaluator:
 
     def _clamp_motion(self, nodal):
         """``(B, F, nd, 2)`` clamp dofs (w, theta) of every damper from nodal ``(B, F, 2N)``."""
-        dofs = (2 * self.damper_nodes[:, None, :, None] + np.arange(2)).reshape(
-            nodal.shape[0], 1, -1)
-        return np.take_along_axis(nodal, dofs, axis=-1).reshape(
-            nodal.shape[:2] + self.damper_nodes.shape[1:] + (2,))
+        rows = np.arange(nodal.shape[0])[:, None, None, None]
+        cols = np.arange(nodal.shape[1])[None, :, None, None]
+        return nodal[rows, cols, 2 * self.damper_nodes[:, None, :, None] + np.arange(2)]
 
     def _damper_power(self, omega, blocks, q):
         """``(B, F, nd)`` power (W) each damper dissipates, ``1/2 omega Im(q^H D q)``, from the
