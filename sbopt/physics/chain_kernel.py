@@ -237,16 +237,34 @@ def _solve_point(lengths, b, al, be, eib, nodes, var, blocks, bb, f, load, bl, f
             g0 = 0j
             if clamped:
                 g1 = 0j
-        s00, s01, s10, s11 = a00, a01, a10, a11
         if i > 0:
             nw[i - 1, 4], nw[i - 1, 5], nw[i - 1, 6], nw[i - 1, 7] = u00, u01, u10, u11
-            s00, s01, s10, s11, m00, m01_, m10, m11 = _schur(a00, a01, a10, a11, u00, u01, u10,
-                                                            u11, q00, q01, q10, q11)
-            y0, y1 = g0 - (m00 * y0 + m01_ * y1), g1 - (m10 * y0 + m11 * y1)
+        # The end nodes' held rows and columns are zeros and ones (_held): the terms of the
+        # elimination they take out are written out (as in _det_row), the same values as
+        # _schur's.
+        if i == 0 or i == n - 1:  # a = [[1, 0], [0, a11]]; at the right end u00 = u10 = 0
+            s11 = a11
+            if i > 0:
+                m10 = u01 * q00 + u11 * q10
+                m11 = u01 * q01 + u11 * q11
+                s11 = a11 - (m10 * u01 + m11 * u11)
+                y0, y1 = g0, g1 - (m10 * y0 + m11 * y1)
+            else:
+                y0, y1 = g0, g1
+            rr = recip(s11)
+            q00, q01, q10, q11 = s11 * rr, 0j, 0j, rr
         else:
-            y0, y1 = g0, g1
-        rr = recip(s00 * s11 - s01 * s10)
-        q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
+            if i == 1:  # after the left end: u00 = u01 = 0, q01 = q10 = 0
+                m01_, m11 = u10 * q11, u11 * q11
+                s00, s01 = a00 - m01_ * u10, a01 - m01_ * u11
+                s10, s11 = a10 - m11 * u10, a11 - m11 * u11
+                y0, y1 = g0 - m01_ * y1, g1 - m11 * y1
+            else:
+                s00, s01, s10, s11, m00, m01_, m10, m11 = _schur(
+                    a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10, q11)
+                y0, y1 = g0 - (m00 * y0 + m01_ * y1), g1 - (m10 * y0 + m11 * y1)
+            rr = recip(s00 * s11 - s01 * s10)
+            q00, q01, q10, q11 = s11 * rr, -s01 * rr, -s10 * rr, s00 * rr
         nw[i, 0], nw[i, 1], nw[i, 2], nw[i, 3] = q00, q01, q10, q11
         nw[i, 8], nw[i, 9] = y0, y1
         u00, u01, u10, u11 = v00, v01, v10, v11
