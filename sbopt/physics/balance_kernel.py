@@ -148,15 +148,15 @@ def balance_pass(coefficients, exponents, y_max_m, n_grid, max_steps):
 
 @njit(cache=True, inline="always", fastmath=_FAST)
 def _accumulate(e, w, exponents, integer, powers, out, b, f):
-    """Add w e^p for every exponent p to out[b, f, :]."""
+    """Add w e^p for every exponent p to out[b, f, :] (e >= 0; the others by the C library's
+    pow: one call, where exp of p log e took two, and every call saves the registers)."""
     for i in range(1, powers.shape[0]):
         powers[i] = powers[i - 1] * e
-    le = math.log(e) if e > 0.0 else -math.inf
     for j in range(exponents.shape[0]):
         if integer[j] >= 0:
             out[b, f, j] += w * powers[integer[j]]
         else:
-            out[b, f, j] += w * math.exp(exponents[j] * le)
+            out[b, f, j] += w * math.pow(e, exponents[j])
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
