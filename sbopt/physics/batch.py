@@ -42,12 +42,17 @@ def conductor_wavenumbers(conductor: Conductor, tension_n, omega, loss_factor, m
     that follows the conductor's own motion (used by the coupled energy balance).
     """
     eta = np.asarray(loss_factor, dtype=float)
-    shape = np.broadcast_shapes(np.shape(omega), eta.shape, np.shape(mass_shift))
-    eta, omega = np.broadcast_to(eta, shape), np.broadcast_to(omega, shape)
+    omega = np.asarray(omega, dtype=float)
+    if mass_shift is None and eta.shape == omega.shape:  # (a sweep's common case)
+        shape = eta.shape
+    else:
+        shape = np.broadcast_shapes(np.shape(omega), eta.shape, np.shape(mass_shift))
+        eta, omega = np.broadcast_to(eta, shape), np.broadcast_to(omega, shape)
     if _COMPILED_WAVENUMBERS and np.ndim(tension_n) == 0:
         from sbopt.physics.chain_kernel import wavenumber_pass
 
-        shift = np.broadcast_to(0j if mass_shift is None else mass_shift, shape)
+        shift = (np.zeros(shape, dtype=complex) if mass_shift is None
+                 else np.broadcast_to(mass_shift, shape))
         return wavenumber_pass(omega, eta, shift, tension_n, conductor.bending_stiffness_n_m2,
                                conductor.mass_per_length_kg_m)
     t = tension_n * (1.0 + 1j * eta)
@@ -497,6 +502,9 @@ def _grid_load(b, n, point_loads, nodal_load=None):
     for node, amp in point_loads:
         if np.ndim(amp):
             raise ValueError("the grid pass takes point loads with scalar amplitudes")
+        if b == 1 and np.ndim(node) == 0:  # (one layout, one node: plain indexing)
+            load[0, :, 2 * int(node)] += amp
+            continue
         if load.shape[0] == 1 and b > 1:
             load = np.repeat(load, b, axis=0)
         load[rows, :, 2 * np.broadcast_to(np.asarray(node), (b,))] += amp

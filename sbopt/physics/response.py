@@ -303,7 +303,7 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
             raise ValueError(f"force position {force.position_m} m must lie inside the span "
                              f"(0, {span.length_m}) m")
     f_hz = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
-    if np.any(~np.isfinite(f_hz)) or np.any(f_hz <= 0):
+    if not np.all((f_hz > 0) & (f_hz < np.inf)):  # (NaN fails both)
         raise ValueError("frequencies must be finite and > 0 Hz")
     law = span.conductor_damping if damping is None else damping
     lay = layout(span, [force.position_m for force in points])
