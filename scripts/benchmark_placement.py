@@ -11,8 +11,9 @@ point-force evaluation of the same layouts in this run, and its NSGA-II wall tim
 With ``--baseline REF`` (a git revision) it instead times the batched evaluation of the same
 layouts by this tree and by REF (exported to a temporary folder and imported in a subprocess),
 alternately, in one run, and prints each throughput and the ratio: point force with constant
-damping and with the thesis's Eq 2.8 (each code on its own default grid), and the coupled EBM;
-then, for each code, what Eq 2.8 costs against constant damping.
+damping and with the thesis's Eq 2.8 (each code on its own default grid), the coupled EBM, and
+robust evaluation (problems/thesis-test-span-robust: all scenarios of 16 layouts); then, for
+each code, what Eq 2.8 costs against constant damping.
 
 Usage: python scripts/benchmark_placement.py [--jobs 2] [--generations 100] [--population 100]
        [--skip-point-force-nsga]
@@ -54,7 +55,10 @@ def random_designs(problem, n, seed=0):
     return out
 
 
-CASES = ("point force, constant zeta", "point force, Eq 2.8", "EBM coupled")
+CASES = ("point force, constant zeta", "point force, Eq 2.8", "EBM coupled", "robust, 27 m")
+ROBUST_LAYOUTS = 16
+"""Layouts of the robust case (problems/thesis-test-span-robust: every layout at each of its
+scenarios and their nominal, for the nominal and the robust objective); the others take 64."""
 
 
 def measure(n_layouts: int = 64) -> dict:
@@ -65,9 +69,11 @@ def measure(n_layouts: int = 64) -> dict:
     eq28 = dataclasses.replace(pf, excitation=dataclasses.replace(
         pf.excitation, damping=ThesisSelfDamping()))
     ebm = load_problem(ROOT / "problems" / "thesis-366m-ebm.toml").problem
+    robust = load_problem(ROOT / "problems" / "thesis-test-span-robust.toml").problem
     out = {}
-    for name, p in zip(CASES, (pf, eq28, ebm)):
-        designs = random_designs(p, n_layouts)
+    for name, p in zip(CASES, (pf, eq28, ebm, robust)):
+        n = ROBUST_LAYOUTS if p is robust else n_layouts
+        designs = random_designs(p, n)
         evaluate_designs(p, designs[:2])  # warm up
         # the steady state, as in an optimisation: best of up to 3 evaluations (within 20 s);
         # the first touches fresh memory, which costs the array-heavy older code most
@@ -78,7 +84,7 @@ def measure(n_layouts: int = 64) -> dict:
             best = min(best, time.perf_counter() - t0)
             if time.perf_counter() - start > 20.0:
                 break
-        out[name] = n_layouts / best
+        out[name] = n / best
     return out
 
 
@@ -87,8 +93,9 @@ def baseline(ref: str, repeat: int):
     from revision_runs import alternate
 
     rows = alternate(__file__, ["--measure-json"], ref, repeat)
-    print(f"batched layouts per second, 366 m, 64 random layouts, best of {repeat} "
-          f"alternating runs (each the best of up to 3 evaluations): this tree vs {ref}")
+    print(f"batched layouts per second, 366 m, 64 random layouts (the robust case: the 27 m "
+          f"test span, {ROBUST_LAYOUTS}), best of {repeat} alternating runs (each the best of up "
+          f"to 3 evaluations): this tree vs {ref}")
     for case in CASES:
         new = max(r[case] for r in rows["this tree"])
         old = max(r[case] for r in rows[ref])
