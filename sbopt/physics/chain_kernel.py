@@ -241,16 +241,19 @@ def _solve_point(lengths, b, al, be, eib, nodes, var, blocks, bb, f, load, bl, f
             nw[i - 1, 4], nw[i - 1, 5], nw[i - 1, 6], nw[i - 1, 7] = u00, u01, u10, u11
         # The end nodes' held rows and columns are zeros and ones (_held): the terms of the
         # elimination they take out are written out (as in _det_row), the same values as
-        # _schur's.
-        if i == 0 or i == n - 1:  # a = [[1, 0], [0, a11]]; at the right end u00 = u10 = 0
-            s11 = a11
-            if i > 0:
-                m10 = u01 * q00 + u11 * q10
-                m11 = u01 * q01 + u11 * q11
-                s11 = a11 - (m10 * u01 + m11 * u11)
-                y0, y1 = g0, g1 - (m10 * y0 + m11 * y1)
-            else:
-                y0, y1 = g0, g1
+        # _schur's. (Written as one chain of branches: in an earlier form, the right end's
+        # branch nested in the left end's, the machine code numba cached differed in the last
+        # bits from the code run by the process that compiled it, cause not found;
+        # tests/run/test_sweep.py caught it as serial and parallel fronts that differ.)
+        if i == 0:  # a = [[1, 0], [0, a11]]
+            y0, y1 = g0, g1
+            rr = recip(a11)
+            q00, q01, q10, q11 = a11 * rr, 0j, 0j, rr
+        elif i == n - 1:  # the same, and u00 = u10 = 0
+            m10 = u01 * q00 + u11 * q10
+            m11 = u01 * q01 + u11 * q11
+            s11 = a11 - (m10 * u01 + m11 * u11)
+            y0, y1 = g0, g1 - (m10 * y0 + m11 * y1)
             rr = recip(s11)
             q00, q01, q10, q11 = s11 * rr, 0j, 0j, rr
         else:
