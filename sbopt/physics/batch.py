@@ -502,9 +502,6 @@ def _grid_load(b, n, point_loads, nodal_load=None):
     for node, amp in point_loads:
         if np.ndim(amp):
             raise ValueError("the grid pass takes point loads with scalar amplitudes")
-        if b == 1 and np.ndim(node) == 0:  # (one layout, one node: plain indexing)
-            load[0, :, 2 * int(node)] += amp
-            continue
         if load.shape[0] == 1 and b > 1:
             load = np.repeat(load, b, axis=0)
         load[rows, :, 2 * np.broadcast_to(np.asarray(node), (b,))] += amp

@@ -175,11 +175,8 @@ class _Evaluator:
     def _damper_power(self, omega, blocks, q):
         """``(B, F, nd)`` power (W) each damper dissipates, ``1/2 omega Im(q^H D q)``, from the
         clamp motions q ``(B, F, nd, 2)``."""
-        w, t = q[..., 0], q[..., 1]
-        d = blocks
-        q_dq = (np.conj(w) * (d[..., 0, 0] * w + d[..., 0, 1] * t)
-                + np.conj(t) * (d[..., 1, 0] * w + d[..., 1, 1] * t))
-        return 0.5 * omega[..., None] * q_dq.imag
+        return 0.5 * omega[..., None] * np.imag(
+            np.einsum("bfji,bfjik,bfjk->bfj", np.conj(q), blocks, q))
 
     def solve_ebm(self, f_hz, wanted, exact=True, exact_columns=None):
         """Energy balance per layout and frequency (see :mod:`sbopt.physics.ebm`): the exact
