@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sbopt import __version__  # noqa: E402
-from sbopt.catalogues import conductor_entry, conductor_names  # noqa: E402
+from sbopt.catalogues import conductor_entry  # noqa: E402
 from sbopt.io.problem_file import parse_problem  # noqa: E402
 from sbopt.physics.fatigue import SAFE_BORDER_LINE  # noqa: E402
 from sbopt.physics.self_damping import (FIELD_DEFAULT_LAW, LAW_EXPONENTS,  # noqa: E402
@@ -269,7 +269,14 @@ def cmd_validate(args) -> int:
                f"cat. {t} (TB 273 {TB273_UNDAMPED[t]:.0f})" for t in (1, 2, 3, 4)) + " |",
            "|---|---|---|---|---|---|---|"]
     worst = 0.0
-    names = args.conductors or conductor_names()
+    if args.conductors:
+        names = args.conductors
+    else:  # TB 273's rules were drawn up for ACSR and AAAC; ACSS (annealed aluminium, lower
+        # strength: Lapwing ACSS reaches its RTS below H/w 6000 m) is left out
+        from sbopt.catalogues import conductor_table
+
+        t = conductor_table()
+        names = list(t.loc[t["family"].isin(("ACSR", "AAAC")), "code"])
     for name in names:
         e = conductor_entry(name)
         cells = []

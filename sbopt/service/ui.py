@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import html
 import json
-from pathlib import Path
 
 from fastapi import FastAPI, File, Form, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
