@@ -52,3 +52,22 @@ def test_miner_damage_with_two_stresses_and_three_bins_by_hand():
     hand = sum(fi * 3600 * (cdf(hi) - cdf(lo)) * 8766 / n(si)
                for fi, si, lo, hi in zip(f, stress, edges[:-1], edges[1:]))
     assert yearly_damage(f, stress, v, 2.0, 4.0) == pytest.approx(hand, rel=1e-12)
+
+
+def test_small_stresses_and_rows_of_layouts_by_hand():
+    """Below 1 MPa the line still follows 263 N^-0.17 (no floor at a realistic stress); rows of
+    layouts ``(L, F)`` give one damage per row; the single-layer line reaches the damage."""
+    assert cycles_to_failure(0.5) == pytest.approx((0.5 / 263.0) ** (1 / -0.17), rel=1e-12)
+    assert cycles_to_failure(0.5, "single-layer") == pytest.approx(
+        (0.5 / 430.0) ** (1 / -0.17), rel=1e-12)
+    f = np.array([20.0, 30.0])
+    v = np.array([2.0, 4.0])
+    stress = np.array([[8.0, 9.0], [11.0, 5.0]])
+    hours = [weibull_fraction(lo, hi, 2.0, 4.0) * 8766 for lo, hi in ((2, 3), (3, 4))]
+    for layers, a2 in (("multi-layer", 263.0), ("single-layer", 430.0)):
+        dmg = yearly_damage(f, stress, v, 2.0, 4.0, layers=layers)
+        assert dmg.shape == (2,)
+        for row in range(2):
+            hand = sum(fi * 3600 * h / (s / a2) ** (1 / -0.17)
+                       for fi, h, s in zip(f, hours, stress[row]))
+            assert dmg[row] == pytest.approx(hand, rel=1e-12)

@@ -172,3 +172,46 @@ def test_response_strain_methods_on_a_bare_span():
     with pytest.raises(ValueError, match="stranding"):
         harmonic_response(Span(DRAKE_UNSTRANDED, 27.25, T), f,
                           PointForce(13.625)).suspension_strain()
+
+
+def test_clamp_strain_dispatches_each_method_to_its_formula_by_hand():
+    """Every named method (and the alias) reaches its own relation, written out here from the
+    module docstring's definitions, with Drake's stranding (d_a 4.442 mm, EI_min 44.35 N m^2)
+    at 27.84 kN, 20 Hz, theta = 2 mrad, y_max = 5 mm."""
+    from sbopt.physics.strain import (canonical_method, curvature_strain, describe_method,
+                                      needs_amplitude)
+
+    c = DRAKE_STRANDED
+    f, theta, y = 20.0, 2e-3, 5e-3
+    alpha = 2 * math.pi * f * math.sqrt(M / T)
+    da, ei_min = c.outer_wire_diameter_m, c.min_bending_stiffness_n_m2
+    ei = c.bending_stiffness_n_m2
+    p = math.sqrt(T / ei_min)
+    yb = 2 * theta * (p * 0.089 - 1 + math.exp(-p * 0.089)) / p
+    hand = {
+        "outer-wire": da / 2 * theta * math.sqrt(T / ei_min + 2 * alpha**2),
+        "poffenberger-swart": da * p**2 * yb / (4 * (math.exp(-p * 0.089) - 1 + p * 0.089)),
+        "solid-beam": D / 2 * theta * math.sqrt(T / ei + 2 * alpha**2),
+        "boundary-layer": D / 2 * theta * math.sqrt(T / ei + 2 * alpha**2),
+        "fymax": math.pi * da * f * y * math.sqrt(M / ei_min),
+        "legacy-thesis": math.pi * D * (2 * y / D) * f * math.sqrt(M / T),
+    }
+    for method, value in hand.items():
+        got = clamp_strain(method, c, T, f, alpha, loop_slope=theta, antinode_amplitude_m=y)
+        assert float(got) == pytest.approx(value, rel=1e-12), method
+    assert canonical_method("boundary-layer") == "solid-beam"
+    assert [needs_amplitude(m) for m in hand] == [False, False, False, False, True, True]
+    with pytest.raises(ValueError, match=r"unknown strain method 'wire'; use outer-wire, "
+                                         r"poffenberger-swart, fymax, solid-beam, "
+                                         r"legacy-thesis, boundary-layer"):
+        canonical_method("wire")
+    with pytest.raises(ValueError, match=r"'fymax' needs the conductor's stranding "
+                                         r"\(conductor.layers\) or outer_wire_diameter and "
+                                         r"min_bending_stiffness; add them or use "
+                                         r"strain_method = 'solid-beam'"):
+        clamp_strain("fymax", DRAKE_UNSTRANDED, T, f, alpha, antinode_amplitude_m=y)
+    assert describe_method("fymax").endswith(", zero-to-peak")
+    assert describe_method("fymax", peak_to_peak=True).endswith(
+        ", PEAK-TO-PEAK (2x zero-to-peak)")
+    assert describe_method("boundary-layer") == describe_method("solid-beam")
+    assert curvature_strain(-0.02, 0.028) == pytest.approx(0.5 * 0.028 * 0.02, rel=1e-15)
