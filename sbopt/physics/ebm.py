@@ -60,7 +60,6 @@ def balance_amplitude(wind, loss, y_max_m, n_grid=400):
     grid = y_max_m[:, None] * np.geomspace(1e-6, 1.0, n_grid)[None, :]
     h = wind(grid) - loss(grid)
     top = h[:, -1] > 0  # the wind still wins at the end of the curve's range: saturate there
-    h[:, -1] = np.minimum(h[:, -1], 0.0)
     cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)
     has = cross.any(axis=1)
     last = np.where(has, n_grid - 2 - np.argmax(cross[:, ::-1], axis=1), 0)
@@ -224,8 +223,8 @@ def balance_from_table(wind, self_loss, damper_coefficient, frequency_hz, y_max_
     yy = y[None, :]
     g = (wind(yy, f.T) - self_loss(yy, f.T)) / yy**2  # (F, G)
     above = g[None, :, :] > cd[..., None]
-    top = above[..., -1]  # the wind still wins at the end of the curve's range: saturate there
-    above[..., -1] = False
+    top = above[..., -1].copy()  # the wind still wins at the end of the range: saturate there
+    above[..., -1] = False  # (a copy: a view of the column would be cleared with it)
     cross = above[..., :-1] & ~above[..., 1:]
     has = cross.any(axis=-1)
     i = np.where(has, n_grid - 2 - np.argmax(cross[..., ::-1], axis=-1), 0)

@@ -117,3 +117,157 @@ def test_two_crossings_the_balance_is_the_larger_amplitude():
 
     y = balance_amplitude(wind, loss, np.array([5e-3]))
     assert y[0] == pytest.approx(c, rel=1e-9)
+
+
+def test_one_way_with_dashpots_at_both_ends_against_a_hand_balance():
+    """A dashpot to ground (c = 40 N s/m: a lumped damper with no clamp mass and a 1e12 kg
+    suspended mass) at 1.5 m from each end of a 300 m Drake span. The one-way EBM is written
+    out here: the free loop ``y sin(alpha s)`` (beam dispersion alpha^2 = (-T + sqrt(T^2 +
+    4 EI m w^2)) / 2EI), damper power 1/2 c w^2 |W|^2, the balance solved by brentq; the clamp
+    strain (d_a/2) alpha y sqrt(T/EI_min + 2 alpha^2) at both ends and the damper-clamp strain
+    (D/2) alpha^2 |W|."""
+    import math
+
+    from scipy.optimize import brentq
+
+    from sbopt.physics.dampers import LumpedDamper
+    from tests.conftest import DRAKE_STRANDED
+
+    c_ns, s, length, t = 40.0, 1.5, 300.0, 28000.0
+    dampers = (LumpedDamper(s, 0.0, 1e12, 0.0, c_ns), LumpedDamper(length - s, 0.0, 1e12, 0.0,
+                                                                   c_ns))
+    cond = DRAKE_STRANDED
+    span = Span(cond, length, t, dampers)
+    law = self_damping_law("noiseux-1991", cond)
+    curve = CURVES["cigre"]
+    f = np.array([12.0, 25.0, 40.0])
+    r = ebm_one_way(span, f, curve, law)
+    ei, m, d = cond.bending_stiffness_n_m2, cond.mass_per_length_kg_m, cond.diameter_m
+    assert (r.coupling, r.curve, r.law, r.strain_method) == ("one-way", "cigre", law.name,
+                                                             "outer-wire")
+    np.testing.assert_array_equal(r.frequency_hz, f)
+    for i, fi in enumerate(f):
+        w = 2 * math.pi * fi
+        alpha = math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+        damper = 0.5 * c_ns * w * w * math.sin(alpha * s) ** 2  # per y^2, one damper
+
+        def net(y):
+            return (float(curve.power_w(y, fi, d, length))
+                    - length * float(law.power_per_length_w_m(y, fi, t)) - 2 * damper * y * y)
+
+        y0 = brentq(net, 1e-5 * d, 0.99 * curve.valid_range[1] * d, xtol=1e-14)
+        assert r.amplitude_m[i] == pytest.approx(y0, rel=1e-6)
+        assert r.damper_power_w[i] == pytest.approx([damper * y0**2] * 2, rel=1e-5)
+        assert r.self_damping_w[i] == pytest.approx(
+            length * float(law.power_per_length_w_m(y0, fi, t)), rel=1e-5)
+        assert r.wind_power_w[i] == pytest.approx(float(curve.power_w(y0, fi, d, length)),
+                                                  rel=1e-5)
+        wire = 0.5 * cond.outer_wire_diameter_m * alpha * y0 * math.sqrt(
+            t / cond.min_bending_stiffness_n_m2 + 2 * alpha**2)
+        assert r.clamp_strain[i] == pytest.approx([wire, wire], rel=1e-5)
+        assert r.fymax_strain[i] == pytest.approx(
+            math.pi * cond.outer_wire_diameter_m * fi * y0 *
+            math.sqrt(m / cond.min_bending_stiffness_n_m2), rel=1e-5)
+        assert r.damper_clamp_strain[i] == pytest.approx(
+            [0.5 * d * alpha**2 * y0 * abs(math.sin(alpha * s))] * 2, rel=1e-5)
+    assert not r.at_curve_limit.any() and not r.below_curve_data.any()
+
+
+def test_range_flags_at_both_ends_of_the_curve():
+    """A loop at the curve's last amplitude is flagged at_curve_limit; one below its first
+    tabulated amplitude below_curve_data (Rawlins 1983: A/D 0.03 to 0.7)."""
+    from sbopt.physics.ebm import EBMResult
+
+    curve = CURVES["rawlins-1983"]
+    lo, hi = 0.03, 0.7
+    assert curve.valid_range == (lo, hi)
+    d = DRAKE.diameter_m
+    a = np.array([0.0, 0.5 * lo * d, lo * d, 0.5 * hi * d, hi * d])
+    z = np.zeros(a.size)
+    r = EBMResult("one-way", curve.name, "x", z, a, z, z, z[:, None], z[:, None], z,
+                  z[:, None]).flags(curve, d)
+    assert r.at_curve_limit.tolist() == [False, False, False, False, True]
+    assert r.below_curve_data.tolist() == [False, True, False, False, False]
+    big = r.flags(curve, d, largest_loop_m=np.full(a.size, 2 * hi * d))
+    assert big.at_curve_limit.all() and not big.below_curve_data.any()
+
+
+@pytest.mark.parametrize("solver", ["bisection", "table"])
+def test_balances_saturate_at_the_curve_end_and_find_sub_watt_roots(solver):
+    """Powers written out: wind 0.5 y W, losses y^2 / r W (y in m), so the root is y = r / 2.
+    With y_max = 1 m: r = 1 gives 0.5 m (a sub-watt balance); r = 3 puts the root beyond the
+    curve's range, so the amplitude is the range end, 1 m; r = 0.01 puts it below 1e-6 y_max
+    (no vibration). Row by row, and for the tabulated balance with c_d = 0."""
+    from sbopt.physics.ebm import balance_from_table
+
+    r = np.array([1.0, 3.0, 1.2, 1e-7])
+    want = np.array([0.5, 1.0, 0.6, 0.0])
+    if solver == "bisection":
+        got = balance_amplitude(lambda y: 0.5 * y, lambda y: y**2 / r[:, None],
+                                np.ones(r.size))
+    else:
+        def ratio(f):  # frequencies 1, 2, 3, 4 Hz stand for the four rows
+            return r[np.asarray(f, dtype=int) - 1]
+
+        got = balance_from_table(lambda y, f: 0.5 * y + 0 * f, lambda y, f: y**2 / ratio(f),
+                                 np.zeros((1, r.size)), np.arange(1.0, r.size + 1), 1.0)[0]
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)
+
+
+def test_two_way_with_dashpots_against_a_hand_balance_over_the_segments():
+    """Dashpots to ground (no clamp mass, no spring: the undamped span is the bare pinned one)
+    at 1.3 m and 1.7 m from the ends of a 120 m span: the two-way EBM's modes are the bare
+    standing waves sin(n pi x / L). The balance is written out per segment (between the supports
+    and the clamps): the wind and the self-damping of each segment at its own largest loop
+    (y max|sin(alpha x)| on the short end segments, y in the middle), the dashpots' 1/2 c w^2
+    (y sin(alpha s))^2, solved by brentq."""
+    import math
+
+    from scipy.optimize import brentq
+
+    from sbopt.physics.dampers import LumpedDamper
+    from tests.conftest import DRAKE_STRANDED
+
+    length, t, c_ns = 120.0, 27840.0, 30.0
+    s1, s2 = 1.3, 1.7
+    cond = DRAKE_STRANDED
+    span = Span(cond, length, t, (LumpedDamper(s1, 0.0, 1e12, 0.0, c_ns),
+                                  LumpedDamper(length - s2, 0.0, 1e12, 0.0, c_ns)))
+    law = self_damping_law("noiseux-1991", cond)
+    curve = CURVES["cigre"]
+    two = ebm_two_way(span, curve, law, 7.0, 40.0)
+    assert two.coupling == "two-way" and two.strain_method == "outer-wire"
+    m, ei, d = cond.mass_per_length_kg_m, cond.bending_stiffness_n_m2, cond.diameter_m
+    n = np.arange(1, 200)
+    bare = n / (2 * length) * np.sqrt(t / m * (1 + ei / t * (n * np.pi / length) ** 2))
+    want_f = bare[(bare > 7.0) & (bare <= 40.0)]
+    np.testing.assert_allclose(two.frequency_hz, want_f, rtol=1e-9)
+    for i, fi in enumerate(two.frequency_hz):
+        w = 2 * math.pi * fi
+        alpha = math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+        def loop(x):  # largest |sin| on [0, x]
+            return 1.0 if alpha * x >= math.pi / 2 else math.sin(alpha * x)
+
+        segs = [(s1, loop(s1)), (length - s1 - s2, 1.0), (s2, loop(s2))]
+
+        def net(y):
+            wind = sum(float(curve.power_w(y * r, fi, d, ls)) for ls, r in segs)
+            self = sum(ls * float(law.power_per_length_w_m(y * r, fi, t)) for ls, r in segs)
+            damp = 0.5 * c_ns * w * w * y * y * (math.sin(alpha * s1) ** 2
+                                                  + math.sin(alpha * s2) ** 2)
+            return wind - self - damp
+
+        y0 = brentq(net, 1e-5 * d, 0.99 * curve.valid_range[1] * d, xtol=1e-14)
+        assert two.amplitude_m[i] == pytest.approx(y0, rel=1e-6)
+        assert two.damper_power_w[i] == pytest.approx(
+            [0.5 * c_ns * w * w * (y0 * math.sin(alpha * x)) ** 2 for x in (s1, s2)], rel=1e-5)
+        assert two.self_damping_w[i] == pytest.approx(
+            sum(ls * float(law.power_per_length_w_m(y0 * r, fi, t)) for ls, r in segs), rel=1e-5)
+        wire = 0.5 * cond.outer_wire_diameter_m * alpha * y0 * math.sqrt(
+            t / cond.min_bending_stiffness_n_m2 + 2 * alpha**2)
+        assert two.clamp_strain[i] == pytest.approx([wire, wire], rel=1e-5)
+        assert two.fymax_strain[i] == pytest.approx(
+            math.pi * cond.outer_wire_diameter_m * fi * y0 *
+            math.sqrt(m / cond.min_bending_stiffness_n_m2), rel=1e-5)
+        assert two.damper_clamp_strain[i] == pytest.approx(
+            [0.5 * d * alpha**2 * y0 * abs(math.sin(alpha * x)) for x in (s1, s2)], rel=1e-5)
