@@ -60,6 +60,24 @@ def watch_parent(parent_pid: int, poll_s: float = 0.5) -> None:
     threading.Thread(target=watch, name="sbopt-parent-watch", daemon=True).start()
 
 
+def largest_first(cases: list[dict], base_dir) -> list[dict]:
+    """The cases ordered by their estimated work, largest first (ties keep their order), so
+    that a long span does not start last and hold one worker while the others wait. A case
+    whose problem cannot be read keeps its place at the end (it fails quickly when run)."""
+    from sbopt.io.problem_file import parse_problem
+    from sbopt.run.estimate import estimate_problem
+
+    def work(case):
+        try:
+            return estimate_problem(parse_problem(case["problem"], case["id"], base_dir)).solves
+        except Exception:  # noqa: BLE001 - run_case reports the error with the case
+            return -1.0
+
+    sizes = [work(c) for c in cases]
+    order = sorted(range(len(cases)), key=lambda i: -sizes[i])
+    return [cases[i] for i in order]
+
+
 def run_case(case: dict, base_dir: str, parent_pid: int | None = None) -> dict:
     """Solve one case; never raises: a failure is returned as a record with its error.
 
@@ -401,6 +419,8 @@ def _run_locked(spec, folder, path, manifest_path, inputs_sha, base_dir, n_jobs,
         if progress is not None:
             progress(rec, n_done, len(spec.cases))
 
+    if len(todo) > 1 and (scheduler or n_jobs > 1):
+        todo = largest_first(todo, base_dir)
     if todo:
         if scheduler:
             from dask.distributed import Client, as_completed

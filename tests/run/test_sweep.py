@@ -306,3 +306,22 @@ def test_a_kill_during_overwrite_leaves_no_mix_of_two_sweeps(tmp_path):
     assert subprocess.run(cmd, capture_output=True).returncode == 0
     assert len(load_records(out)) == 6 and json.loads(
         (out / "sbopt-run.json").read_text())["complete"] is True
+
+
+def test_cases_run_largest_first():
+    """Issue 33: the longest spans (the EBM's grid follows the mode spacing sqrt(T/m) / 2L, so
+    a long span has the most frequencies to solve) start first, so one long span does not
+    start last and hold a worker; equal work keeps the file's order, an unreadable case goes
+    last."""
+    from sbopt.run.sweep import largest_first
+
+    spec = load_sweep(PROBLEMS / "line-drake-sweep.toml")
+    ordered = largest_first(spec.cases, PROBLEMS)
+    lengths = [c["problem"]["span"]["length"] for c in ordered]
+    assert sorted(c["id"] for c in ordered) == sorted(c["id"] for c in spec.cases)
+    assert lengths[0] == max(lengths) and lengths[-1] == min(lengths)
+    assert lengths[: len(lengths) // 2] != sorted(lengths[: len(lengths) // 2])
+    same = [dict(spec.cases[0], id=f"copy-{i}") for i in range(3)]
+    assert [c["id"] for c in largest_first(same, PROBLEMS)] == ["copy-0", "copy-1", "copy-2"]
+    broken = dict(spec.cases[0], problem={"span": "missing.toml"}, id="broken")
+    assert largest_first([broken] + spec.cases[1:3], PROBLEMS)[-1]["id"] == "broken"
