@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import re
 import shutil
 import subprocess
@@ -41,7 +42,9 @@ GUARDS = {
     "sbopt/physics/span.py": ["tests/physics/test_span.py", "tests/physics/test_response.py",
                               "tests/physics/test_supports.py", "tests/physics/test_modes.py"],
     "sbopt/physics/ebm.py": ["tests/physics/test_ebm.py", "tests/physics/test_ebm_coupled.py"],
-    "sbopt/physics/ebm_coupled.py": ["tests/physics/test_ebm_coupled.py"],
+    "sbopt/physics/ebm_coupled.py": ["tests/physics/test_ebm_coupled.py",
+                                     "tests/physics/test_batch.py",
+                                     "tests/physics/test_balance_kernel.py"],
     "sbopt/physics/self_damping.py": ["tests/physics/test_self_damping.py",
                                       "tests/catalogues/test_field_damping.py"],
     "sbopt/physics/wind_power.py": ["tests/physics/test_wind_power.py"],
@@ -57,6 +60,10 @@ GUARDS = {
 }
 """Module -> the test files that mirror it (mutmut runs, of these, the tests that reach the
 mutated function)."""
+
+SAMPLED = {"sbopt/physics/ebm_coupled.py": 300}
+"""Modules whose every mutant would take hours (each surviving mutant of the coupled EBM runs
+its FE root scans): a seeded random sample, whose score estimates the module's."""
 
 ACCEPTED = [
     # (module, text of the original line, text of the mutated line, why it is equivalent)
@@ -98,6 +105,16 @@ ACCEPTED = [
      "one more polishing step of a converged root"),
     ("sbopt/physics/ebm.py", "np.where(hm > 0, mid, lo), np.where(hm > 0, hi, mid)", ">= 0",
      "a bisection midpoint exactly on the root (probability zero)"),
+    ("sbopt/physics/tension.py", "lo, hi = 1e-3 * h1, 1e3 * h1", "lo, hi = ",
+     "a wider or narrower bracket of the one root"),
+    ("sbopt/physics/tension.py", "xtol=1e-13 * h1, rtol=1e-15", "brentq(residual, lo, hi,",
+     "brentq's tolerance: the same root to machine precision"),
+    ("sbopt/physics/tension.py", "if ld_m >= _DAMPED_CHART_MAX:", "if ld_m > _DAMPED_CHART_MAX:",
+     "L D / m exactly 15 m^3/kg: the chart's edge either way"),
+    ("sbopt/physics/tension.py", "elif hw <= damped:", "elif hw < damped:",
+     "H/w exactly at the damped limit: either verdict"),
+    ("sbopt/physics/tension.py", '.lstrip("; ")', '.lstrip("XX; XX")',
+     "no note starts with X"),
 ]
 """Survivors judged equivalent, each with the reason (the README lists them)."""
 
@@ -154,7 +171,13 @@ def write_config(tree: Path, module: str) -> None:
     (tree / "pyproject.toml").write_text(text[:start] + section + tail)
 
 
-def run_module(module: str, jobs: int, keep: Path | None) -> dict:
+def _mutant_names(tree: Path, module: str) -> list[str]:
+    meta = tree / "mutants" / (module + ".meta")
+    return sorted(json.loads(meta.read_text())["exit_code_by_key"])
+
+
+def run_module(module: str, jobs: int, keep: Path | None, sample: int | None = None,
+               seed: int = 0) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="sbopt-mutmut-")) if keep is None else keep / \
         module.replace("/", "_")
     tmp.mkdir(parents=True, exist_ok=True)
@@ -163,8 +186,18 @@ def run_module(module: str, jobs: int, keep: Path | None) -> dict:
         write_config(tmp, module)
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1", NUMBA_CACHE_DIR=str(tmp / ".numba"))
         t0 = time.time()
-        run = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)],
-                             cwd=tmp, env=env, capture_output=True, text=True)
+        mutmut_run = [sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)]
+        chosen, total = None, None
+        if sample:  # generate the mutants (a filter that matches none runs nothing), then draw
+            subprocess.run(mutmut_run + ["__sbopt_generate_only__"], cwd=tmp, env=env,
+                           capture_output=True, text=True)
+            every = _mutant_names(tmp, module)
+            total = len(every)
+            chosen = every if total <= sample else sorted(random.Random(seed).sample(every,
+                                                                                     sample))
+        subset = chosen if chosen is not None and len(chosen) < total else []
+        run = subprocess.run(mutmut_run + subset, cwd=tmp, env=env, capture_output=True,
+                             text=True)
         elapsed = time.time() - t0
         listing = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"],
                                  cwd=tmp, env=env, capture_output=True, text=True)
@@ -173,6 +206,8 @@ def run_module(module: str, jobs: int, keep: Path | None) -> dict:
             m = _STATUS.match(line)
             if m:
                 status[m.group(1)] = m.group(2)
+        if chosen is not None:
+            status = {n: st for n, st in status.items() if n in set(chosen)}
         if not status:
             raise RuntimeError(f"{module}: mutmut gave no results\n{run.stdout[-3000:]}\n"
                                f"{run.stderr[-3000:]}")
@@ -186,7 +221,8 @@ def run_module(module: str, jobs: int, keep: Path | None) -> dict:
                                         l.startswith(("+++", "---")))
         accepted = {n: why for n, d in diffs.items() if (why := accepted_reason(module, d))}
         return {"module": module, "status": status, "diffs": diffs, "accepted": accepted,
-                "seconds": elapsed}
+                "seconds": elapsed, "sampled_from": total if chosen is not None and
+                len(chosen) < total else None}
     finally:
         if keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -207,14 +243,65 @@ def tally(status: dict, accepted: dict) -> dict:
     return t
 
 
+def report(record: dict, goal: float, survivors: bool = True) -> int:
+    """Print the table (and the survivors) of a run record; 0 when the score meets goal. The
+    equivalent survivors are judged again by today's rules (ACCEPTED, the coercion rule)."""
+    results = record["modules"]
+    print(f"# mutmut {record.get('mutmut', '?')} at {record.get('commit', '?')[:10]} "
+          f"({record.get('date', '?')}), {record.get('jobs', '?')} mutants at once")
+    print(f"{'module':30s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'equivalent':>10s}"
+          f" {'no tests':>8s} {'score':>6s}")
+    total_killed = total_judged = 0
+    for r in results:
+        r["accepted"] = {n: why for n, d in r["diffs"].items()
+                         if (why := accepted_reason(r["module"], d))}
+        t = tally(r["status"], r["accepted"])
+        judged = t["killed"] + t["survived"] + t["no tests"] + t["other"]
+        total_killed += t["killed"]
+        total_judged += judged
+        score = 100.0 * t["killed"] / judged if judged else float("nan")
+        print(f"{r['module']:30s} {t['mutants']:7d} {t['killed']:6d} {t['survived']:8d} "
+              f"{t['accepted']:10d} {t['no tests']:8d} {score:5.1f}%"
+              + (f"  (random sample of {r['sampled_from']})" if r.get("sampled_from") else ""))
+    score = 100.0 * total_killed / total_judged if total_judged else float("nan")
+    print(f"# score: {total_killed} of {total_judged} non-equivalent mutants killed "
+          f"({score:.1f} %); goal {goal:g} %")
+    reasons: dict[str, int] = {}
+    for r in results:
+        for why in r["accepted"].values():
+            reasons[why] = reasons.get(why, 0) + 1
+    if reasons:
+        print("# equivalent survivors, left out of the score:")
+        for why, n in sorted(reasons.items(), key=lambda kv: -kv[1]):
+            print(f"#   {n:3d} x {why}")
+    if survivors:
+        for r in results:
+            for name, diff in r["diffs"].items():
+                if name not in r["accepted"]:
+                    print(f"\nSURVIVED {name}\n{diff}")
+            for name, st in r["status"].items():
+                if st not in ("killed", "timeout", "segfault", "survived"):
+                    print(f"\n{st.upper()} {name}")
+    return 0 if total_judged and score >= goal else 1
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="+", help="module paths (default: every configured one)")
     ap.add_argument("--jobs", type=int, default=2, help="mutants run at once")
     ap.add_argument("--goal", type=float, default=90.0, help="score goal, percent")
     ap.add_argument("--keep", type=Path, help="keep each module's scratch tree under this folder")
-    ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
+    ap.add_argument("--json", type=Path, help="write the run record to this JSON file (with "
+                    "--only, the modules run replace theirs in an existing record)")
+    ap.add_argument("--from", dest="source", type=Path,
+                    help="print the table of a recorded run instead of running")
+    ap.add_argument("--no-survivors", action="store_true", help="print the table only")
+    ap.add_argument("--sample", type=int, help="run a random sample of this many mutants per "
+                    "module (default all; SAMPLED marks the modules sampled by default)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the sample")
     args = ap.parse_args(argv)
+    if args.source:
+        return report(json.loads(args.source.read_text()), args.goal, not args.no_survivors)
     modules = configured_modules()
     missing = sorted(set(modules) ^ set(GUARDS))
     if missing:
@@ -223,42 +310,30 @@ def main(argv=None) -> int:
     unknown = [m for m in chosen if m not in GUARDS]
     if unknown:
         ap.error(f"--only: {unknown} are not configured; choose from {modules}")
-    results, total = [], {"killed": 0, "survived": 0}
-    print(f"{'module':34s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'equivalent':>10s}"
-          f" {'no tests':>8s} {'score':>6s} {'time':>7s}", flush=True)
+    import importlib.metadata as md
+
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True).stdout.strip()
+    record = {"commit": commit, "date": time.strftime("%Y-%m-%d"), "jobs": args.jobs,
+              "mutmut": md.version("mutmut"), "modules": []}
+    if args.json and args.only and args.json.is_file():
+        old = json.loads(args.json.read_text())
+        record["modules"] = [r for r in old["modules"] if r["module"] not in chosen]
     for module in chosen:
-        r = run_module(module, args.jobs, args.keep)
+        sample = args.sample or SAMPLED.get(module)
+        r = run_module(module, args.jobs, args.keep, sample, args.seed)
+        record["modules"].append(r)
         t = tally(r["status"], r["accepted"])
-        results.append({**r, "tally": t})
-        total["killed"] += t["killed"]
-        total["survived"] += t["survived"] + t["no tests"] + t["other"]
-        judged = t["killed"] + t["survived"] + t["no tests"] + t["other"]
-        score = 100.0 * t["killed"] / judged if judged else float("nan")
-        print(f"{module:34s} {t['mutants']:7d} {t['killed']:6d} {t['survived']:8d} "
-              f"{t['accepted']:10d} {t['no tests']:8d} {score:5.1f}% {r['seconds']:6.0f}s",
-              flush=True)
-    judged = total["killed"] + total["survived"]
-    score = 100.0 * total["killed"] / judged if judged else float("nan")
-    print(f"# score: {total['killed']} of {judged} non-equivalent mutants killed ({score:.1f} %);"
-          f" goal {args.goal:g} %")
-    for r in results:
-        for name, diff in r["diffs"].items():
-            if name not in r["accepted"]:
-                print(f"\nSURVIVED {name}\n{diff}")
-        for name, st in r["status"].items():
-            if st not in ("killed", "timeout", "segfault", "survived"):
-                print(f"\n{st.upper()} {name}")
-    reasons: dict[str, int] = {}
-    for r in results:
-        for why in r["accepted"].values():
-            reasons[why] = reasons.get(why, 0) + 1
-    if reasons:
-        print("\n# equivalent survivors (not in the score):")
-        for why, n in reasons.items():
-            print(f"#   {n} x {why}")
-    if args.json:
-        args.json.write_text(json.dumps(results, indent=1))
-    return 0 if judged and score >= args.goal else 1
+        print(f"# {module}: {t['mutants']} mutants, {t['killed']} killed, {t['survived']} "
+              f"survived, {t['accepted']} equivalent, {t['no tests']} reached by no test "
+              f"({r['seconds']:.0f} s)", flush=True)
+        if args.json:  # after every module: a long run keeps what it finished
+            order = {m: i for i, m in enumerate(modules)}
+            record["modules"].sort(key=lambda x: order.get(x["module"], len(order)))
+            tmp = args.json.with_suffix(".tmp")
+            tmp.write_text(json.dumps(record, indent=1))
+            os.replace(tmp, args.json)
+    return report(record, args.goal)
 
 
 if __name__ == "__main__":

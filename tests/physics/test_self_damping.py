@@ -210,3 +210,116 @@ def test_k_units_convert_and_a_unit_slip_is_refused_with_the_ratio():
     with pytest.raises(ValueError, match="k_units must be one of"):
         power_law(field.k, l_, m_, n_, DRAKE, "kn")
     check_plausible(field, DRAKE)  # the shipped default is plausible
+
+
+def test_every_law_says_what_it_is_and_where_its_k_comes_from():
+    """What an output prints about the law, written out from the calibration record
+    (sbopt/catalogues/self_damping.toml: the bare 400 m Drake span at H/w = 1000 m, terrain
+    category 1, Iu = 0.11, cigre curve, coupled EBM, 1-7 m/s, 126.6 microstrain) and the
+    scaling rule's exponents (D: 1 + m - l, m: n, sigma: l - s with the curve's log slope s)."""
+    from tests.conftest import DRAKE_STRANDED, DRAKE_UNSTRANDED
+
+    law = self_damping_law("noiseux-1991", DRAKE_UNSTRANDED)
+    s = 1.6074558947662685
+    conditions = (
+        "calibrated to CIGRE TB 273's undamped limit: the bare 400 m Drake span at H/w = 1000 "
+        "m, terrain category 1 (Iu = 0.11), cigre curve, coupled EBM, 1-7 m/s, reaches 126.6 "
+        "microstrain zero-to-peak (outer wire, the CIGRE safe border line of multi-layer ACSR, "
+        "263 N^-0.17 MPa, at 5e8 cycles, E = 69 GPa)")
+    rule = f"scaled from Drake by (D/D_ref)^{1 + 5.63 - 2.44:.3g} (m/m_ref)^2.76"
+    assert law.name == "noiseux-1991" and law.citation == "Noiseux 1991"
+    assert law.k_note == (f"{conditions}; {rule} (no stranding data: the factor "
+                          f"(sigma/sigma_ref)^{2.44 - s:.3g} is left out)")
+    assert law.describe() == (
+        f"noiseux-1991: P/L = k y^2.44 f^5.63 / T^2.76 (W/m; y m zero-to-peak, f Hz, T N), "
+        f"k = {law.k:.4g} W m^-1 m^-2.44 Hz^-5.63 N^2.76; Noiseux 1991; k {law.k_note}")
+    stranded = self_damping_law("noiseux-1991", DRAKE_STRANDED)
+    assert stranded.k_note == (f"{conditions}; {rule} (sigma/sigma_ref)^{2.44 - s:.3g}, "
+                               "sigma = d_a sqrt(m/EI_min)")
+    assert stranded.k == pytest.approx(law.k, rel=1e-9)  # Drake is the reference
+    thesis = self_damping_law("thesis-eq-2.8", DRAKE)
+    assert (thesis.name, thesis.citation, thesis.k_note) == (
+        "thesis-eq-2.8", "thesis Eq 2.8 (Drake, 10-40 % RTS, measured on a 27.25 m laboratory "
+        "span)", "from the regression constant C (a laboratory level)")
+    const = as_power_law(ConstantDamping(0.002), DRAKE)
+    assert (const.name, const.citation, const.k_note) == (
+        "constant-zeta-0.002", "constant damping ratio", "exact for a constant ratio")
+    given = power_law(law.k / 1000.0**2.76, 2.44, 5.63, 2.76, DRAKE, "kN", name="mine",
+                      citation="my rig")
+    assert (given.name, given.citation) == ("mine", "my rig")
+    assert given.k_note == f'given (as {law.k / 1000.0**2.76:.4g} with k_units = "kN", converted)'
+    assert power_law(law.k, 2.44, 5.63, 2.76, DRAKE).k_note == "given"
+    assert power_law(law.k, 2.44, 5.63, 2.76, DRAKE).name == "power-law"
+    with pytest.raises(ValueError, match=r"^unknown self-damping law 'noiseux'; known: "
+                                         r"thesis-eq-2\.8, tompkins-1956, claren-diana-1969, "
+                                         r"seppa-1971, moecks-schmidt-1989, "
+                                         r"kraus-hagedorn-1991, noiseux-1991, "
+                                         r"politecnico-milano-2000$"):
+        self_damping_law("noiseux", DRAKE)
+    with pytest.raises(ValueError, match=r"^k_units must be one of 'SI', 'y/D', 'kN', "
+                                         r"'y/D, kN', got 'kn'$"):
+        power_law(law.k, 2.44, 5.63, 2.76, DRAKE, "kn")
+
+
+def test_warnings_name_the_conductor_and_the_span():
+    """The thesis law off Drake (more than 2 % in D or m) names both conductors and the way
+    out; on a line span it names the span. Within 2 % of Drake it stays quiet."""
+    other = dataclasses.replace(DRAKE, diameter_m=0.0216, mass_per_length_kg_m=0.975)
+    with pytest.warns(SelfDampingWarning) as rec:
+        self_damping_law("thesis-eq-2.8", other)
+    assert str(rec[0].message) == (
+        "the thesis's self-damping law (Eq 2.8) was measured on Drake (D = 28.14 mm, 1.628 "
+        "kg/m), but this conductor has D = 21.60 mm, 0.975 kg/m: use the field default (law = "
+        "\"noiseux-1991\", scaled to any conductor) or calibrate k with `sbopt calibrate "
+        "self-damping`")
+    assert rec[0].filename == __file__  # stacklevel: the warning points at the caller
+    for near in (dataclasses.replace(DRAKE, diameter_m=0.028143 * 1.019),
+                 dataclasses.replace(DRAKE, mass_per_length_kg_m=1.628 * 0.981)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            self_damping_law("thesis-eq-2.8", near)
+    for off in (dataclasses.replace(DRAKE, diameter_m=0.028143 * 1.021),
+                dataclasses.replace(DRAKE, mass_per_length_kg_m=1.628 * 0.979)):
+        with pytest.warns(SelfDampingWarning, match="measured on Drake"):
+            self_damping_law("thesis-eq-2.8", off)
+    with pytest.warns(SelfDampingWarning) as rec:
+        warn_if_laboratory_law(ThesisSelfDamping(), 366.0)
+    assert str(rec[0].message) == (
+        "the thesis's self-damping law (Eq 2.8) was measured on a 27.25 m laboratory span, "
+        "where the rig's losses count as conductor damping; on this 366 m span it overstates "
+        "the self-damping about 25x and dampers hardly matter: use the field default (law = "
+        "\"noiseux-1991\", k calibrated to CIGRE TB 273's undamped limit)")
+
+
+def test_a_unit_slip_message_in_full():
+    """The SI k typed with k_units = "kN": zeta at 20 Hz, y = 0.1 D, 20 % RTS, and the one
+    unit system that would make it plausible; a k no unit system rescues says so. A ratio at
+    either end of the plausible range is accepted."""
+    field = self_damping_law("noiseux-1991", DRAKE)
+    l_, m_, n_ = PUBLISHED["noiseux-1991"]
+    t = 0.2 * DRAKE.rated_tensile_strength_n
+    y, f = 0.1 * DRAKE.diameter_m, 20.0
+
+    def zeta(k):
+        return k * y**l_ * f**m_ / t**n_ / (4 * math.pi**3 * 1.628 * f**3 * y**2)
+
+    k_si_from_kn = field.k * 1000.0**n_
+    with pytest.raises(ValueError) as err:
+        power_law(field.k, l_, m_, n_, DRAKE, "kN")
+    assert str(err.value) == (
+        f'k = {field.k:.4g} (k_units = "kN") implies a damping ratio zeta = '
+        f"{zeta(k_si_from_kn):.3g} at 20 Hz, y = 0.1 D zero-to-peak, 20 % RTS: outside the "
+        f'plausible 1e-05-0.05; the likely slip is the unit system: k_units = "SI" would give '
+        f"zeta = {zeta(field.k):.3g}")
+    no_rts = dataclasses.replace(DRAKE, rated_tensile_strength_n=None)
+    with pytest.raises(ValueError) as err:
+        power_law(field.k * 1e30, l_, m_, n_, no_rts)
+    assert str(err.value).endswith("H/w = 1000 m: outside the plausible 1e-05-0.05; no unit "
+                                   "system of k makes it plausible: check k and the exponents")
+    t_hw = 1000.0 * 1.628 * 9.80665
+    assert implied_damping_ratio(field, no_rts) == pytest.approx(
+        field.k * y**l_ * f**m_ / t_hw**n_ / (4 * math.pi**3 * 1.628 * f**3 * y**2), rel=1e-12)
+    for edge in (1e-5, 0.05):
+        k_edge = field.k * edge / zeta(field.k)
+        check_plausible(dataclasses.replace(field, k=k_edge * (1 + 1e-12 if edge < 0.01 else
+                                                               1 - 1e-12)), DRAKE)

@@ -103,3 +103,76 @@ def test_no_terrain_category_given_is_category_1_the_most_severe():
     assert out["tb273_undamped_limit_h_over_w_m"] == 1000.0
     assert "category 1 (the most severe) assumed" in out["tb273_note"]
     assert span_conditions(DRAKE, 350.0, t, 2)["tb273_verdict"] == "undamped-safe"
+
+
+def test_what_every_output_states_about_a_span_by_hand():
+    """span_conditions, every key, for a 1000 m Drake span at 20 % RTS in terrain category 3:
+    H/w 1744 m, L D / m = 1000 x 0.028143 / 1.628 = 17.3 m^3/kg, beyond the damped chart;
+    the statement reads "27840 N, 20.0 % RTS, H/w = 1744 m"; a conductor without RTS gives
+    none, and the forms that need an input say which."""
+    from sbopt.physics.tension import TERRAIN_CATEGORIES, span_conditions
+
+    ld_m = 1000 * 0.028143 / 1.628
+    out = span_conditions(DRAKE, 1000.0, 27840.0, 3)
+    hw = 27840.0 / (1.628 * 9.80665)
+    assert out == {
+        "tension": "27840 N, 20.0 % RTS, H/w = 1744 m", "tension_n": 27840.0,
+        "tension_percent_rts": pytest.approx(20.0), "catenary_parameter_m": pytest.approx(hw),
+        "tb273_verdict": "needs dampers", "tb273_terrain_category": 3,
+        "tb273_terrain": TERRAIN_CATEGORIES[3],
+        "tb273_undamped_limit_h_over_w_m": 1225.0,
+        "tb273_damped_limit_h_over_w_m": pytest.approx(2860.0 / ld_m**0.12),
+        "tb273_ld_over_m_m3_kg": pytest.approx(ld_m),
+        "tb273_note": f"L D / m = {ld_m:.1f} m^3/kg is beyond the damped chart (< 15): the "
+                      "damped limit is extrapolated; a specific damping study is needed"}
+    both = span_conditions(DRAKE, 1000.0, 27840.0, None)["tb273_note"]
+    assert both.startswith("terrain category not given: category 1 (the most severe) "
+                           "assumed; L D / m = 17.3 m^3/kg is beyond")
+    assert "tb273_note" not in span_conditions(DRAKE, 350.0, 27840.0, 1)
+    assert TERRAIN_CATEGORIES[1].startswith("open, flat, no trees")
+    no_rts = dataclasses.replace(DRAKE, rated_tensile_strength_n=None)
+    st = tension_statement(no_rts, 27840.0)
+    assert st.tension_percent_rts is None and str(st) == "27840 N, H/w = 1744 m"
+    assert st.as_dict() == {"tension_n": 27840.0, "tension_percent_rts": None,
+                            "catenary_parameter_m": pytest.approx(hw)}
+    with pytest.raises(ValueError, match=r"^a tension in % RTS needs "
+                                         r"conductor.rated_tensile_strength$"):
+        tension_from_percent_rts(no_rts, 20.0)
+    with pytest.raises(ValueError, match=r"^a tension from a temperature needs the conductor's "
+                                         r"final elastic_modulus, area \(or stranding\) and "
+                                         r"thermal_expansion$"):
+        change_of_state_tension(DRAKE, 350.0, 27840.0, 15.0, 30.0)
+    with pytest.raises(ValueError, match=r"^terrain category must be 1-4 \(CIGRE TB 273\), "
+                                         r"got 0$"):
+        tb273_check(DRAKE, 350.0, 27840.0, 0)
+    chk = tb273_check(DRAKE, 350.0, 27840.0, 2)
+    assert chk.as_dict() == dataclasses.asdict(chk) and chk.terrain_category == 2
+
+
+def test_change_of_state_far_from_the_reference():
+    """Very hot and very cold states (a 60 m slack span from -40 to 150 deg C, a heavy
+    conductor): the root stays unique and satisfies the equation to 1e-12 of each term."""
+    a, h1, t1 = 60.0, 5000.0, 15.0
+    c = DRAKE_COS
+    w = c.mass_per_length_kg_m * GRAVITY_M_S2
+    for t2 in (-40.0, 150.0):
+        h2 = change_of_state_tension(c, a, h1, t1, t2)
+        lhs = (h2 - h1) / (c.elastic_modulus_pa * c.area_m2) + c.thermal_expansion_per_k * (
+            t2 - t1)
+        rhs = w * w * a * a / 24 * (1 / h2**2 - 1 / h1**2)
+        assert lhs == pytest.approx(rhs, rel=1e-10, abs=1e-15)
+
+
+def test_each_missing_change_of_state_input_is_named_and_the_check_carries_its_numbers():
+    from tests.conftest import DRAKE_UNSTRANDED
+
+    cos = dataclasses.replace(DRAKE_UNSTRANDED, area_m2=468.6e-6, elastic_modulus_pa=69.0e9,
+                              thermal_expansion_per_k=19.3e-6)
+    assert change_of_state_tension(cos, 350.0, 27840.0, 15.0, 15.0) == pytest.approx(27840.0)
+    for field in ("elastic_modulus_pa", "area_m2", "thermal_expansion_per_k"):
+        partial = dataclasses.replace(cos, **{field: None})
+        with pytest.raises(ValueError, match="needs the conductor's final elastic_modulus"):
+            change_of_state_tension(partial, 350.0, 27840.0, 15.0, 30.0)
+    chk = tb273_check(DRAKE, 350.0, 27840.0, 1)
+    assert chk.catenary_parameter_m == pytest.approx(27840.0 / (1.628 * 9.80665), rel=1e-12)
+    assert chk.note == "" and chk.undamped_limit_m == 1000.0 and chk.terrain_category == 1

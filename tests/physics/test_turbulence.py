@@ -78,3 +78,49 @@ def test_tb273_categories_map_monotonically():
 def test_bad_inputs(cat, height, text):
     with pytest.raises(ValueError, match=text):
         turbulence_from_terrain(cat, height, "en-1991-1-4")
+
+
+def test_what_the_estimates_say_and_the_boundaries_of_their_inputs():
+    """The words every output prints with Iu; a roughness length or height at the edge of
+    what Eq 4.7 accepts (z0 = 0, z = z0) is refused with its field; heights below z_min use
+    z_min (EN 1991-1-4 4.4(1))."""
+    t = turbulence_from_terrain(None)
+    assert (t.intensity, t.tb273_category, t.model, t.assumed_category) == (0.11, 1, "tb273",
+                                                                            True)
+    assert t.describe() == (
+        "Iu = 0.110, CIGRE TB 273's typical turbulence intensity for TB 273 terrain category 1 "
+        "(not given: 1, the most severe, assumed) (sbopt's assignment of TB 273's listed "
+        "values 0.11 / 0.18 / 0.25 / 0.35 to categories 1-4)")
+    assert turbulence_from_terrain(2).describe().startswith(
+        "Iu = 0.180, CIGRE TB 273's typical turbulence intensity for TB 273 terrain category 2 "
+        "(sbopt's")
+    e = turbulence_from_terrain(4, 0.5, "en-1991-1-4")  # below z_min = 5 m of category III
+    assert (e.model, e.eurocode_category, e.roughness_length_m, e.height_m,
+            e.assumed_category) == ("en-1991-1-4", "III", 0.3, 0.5, False)
+    assert e.intensity == pytest.approx(1 / math.log(5.0 / 0.3), rel=1e-12)
+    assert e.describe() == (
+        f"Iu = {1 / math.log(5 / 0.3):.3f} from TB 273 terrain category 4 (sbopt maps it to EN "
+        "1991-1-4 category III, z0 = 0.3 m) at 0.5 m above ground, EN 1991-1-4 Eq 4.7 with "
+        "k_I = c_0 = 1")
+    assert turbulence_from_terrain(None, 15.0, "en-1991-1-4").assumed_category is True
+    with pytest.raises(ValueError, match=r"^roughness length must be a positive length in m, "
+                                         r"got 0.0$"):
+        turbulence_intensity(0.0, 10.0)
+    with pytest.raises(ValueError, match=r"^height above ground must exceed the roughness "
+                                         r"length 0.5 m, got 0.5 m$"):
+        turbulence_intensity(0.5, 0.5)
+    with pytest.raises(ValueError, match=r"^height above ground must be finite, in m, got inf$"):
+        turbulence_intensity(0.05, float("inf"))
+    with pytest.raises(ValueError, match=r"^height above ground must be a positive length in "
+                                         r"m, got 0.0$"):
+        turbulence_from_terrain(2, 0.0, "en-1991-1-4")
+    with pytest.raises(ValueError, match=r"^height above ground must be a positive length in "
+                                         r"m, got None$"):
+        turbulence_from_terrain(2, None, "en-1991-1-4")
+    with pytest.raises(ValueError, match=r"^turbulence model must be one of tb273, "
+                                         r"en-1991-1-4, got 'en'$"):
+        turbulence_from_terrain(2, 10.0, "en")
+    with pytest.raises(ValueError, match=r"^the tb273 turbulence model takes no height \(TB "
+                                         r"273's values are typical of each terrain\); a height "
+                                         r"applies to the en-1991-1-4 model$"):
+        turbulence_from_terrain(2, 10.0)

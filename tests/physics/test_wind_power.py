@@ -106,3 +106,42 @@ def test_the_turbulence_reduction_at_two_intensities(iu, factor):
     r = 0.3
     assert curve("cigre", turbulence_intensity=iu).reduced(r) == pytest.approx(
         factor * CURVES["cigre"].reduced(r), rel=1e-4)
+
+
+def test_power_by_hand_and_the_tabulated_curves_beyond_their_tables():
+    """P = L f^3 D^4 x reduced(A/D) (W), by hand for the cigre polynomial at r = 0.3; a
+    tabulated curve below its first point continues its first log-log segment, above its last
+    falls as (A/D)^-2 (Rawlins 1983: 0.03 -> 0.18, 0.06 -> 0.60, ..., 0.70 -> 10.8)."""
+    import math
+
+    r, f, d, length = 0.3, 20.0, 0.028, 100.0
+    poly = 0.2256 + 0.1627 * r + 101.62 * r**2 - 99.73 * r**3
+    assert float(CURVES["cigre"].power_w(r * d, f, d, length)) == pytest.approx(
+        length * f**3 * d**4 * poly, rel=1e-12)
+    assert float(CURVES["cigre"].power_w(r * d, f, d)) == pytest.approx(
+        f**3 * d**4 * poly, rel=1e-12)  # per metre by default
+    raw = CURVES["rawlins-1983"]
+    slope0 = math.log(0.60 / 0.18) / math.log(0.06 / 0.03)
+    for x in (0.015, 0.001):
+        assert float(raw.reduced(x)) == pytest.approx(0.18 * (x / 0.03) ** slope0, rel=1e-12)
+    for x in (0.8, 1.5):
+        assert float(raw.reduced(x)) == pytest.approx(10.8 * (x / 0.70) ** -2, rel=1e-12)
+    assert float(raw.reduced(0.03)) == pytest.approx(0.18, rel=1e-12)
+    assert float(raw.reduced(0.70)) == pytest.approx(10.8, rel=1e-12)
+    assert float(raw.power_w(0.8 * d, f, d, length)) == pytest.approx(
+        length * f**3 * d**4 * 10.8 * (0.8 / 0.7) ** -2, rel=1e-12)
+
+
+def test_curve_lookup_and_its_errors():
+    from sbopt.physics.wind_power import curve
+
+    assert curve("cigre", 0.11).turbulence_intensity == 0.11
+    assert curve("cigre") is CURVES["cigre"]
+    with pytest.raises(ValueError, match=r"^unknown wind power curve 'cigr'; known: cigre, "
+                                         r"cigre-zero-intercept, iec-61897, diana-falco-1971, "
+                                         r"rawlins-1983, brika-laneville-1995, carroll-1936, "
+                                         r"pon-1989$"):
+        curve("cigr")
+    with pytest.raises(ValueError, match=r"^a turbulence intensity applies to the CIGRE curve "
+                                         r"only$"):
+        curve("rawlins-1983", 0.11)
