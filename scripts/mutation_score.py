@@ -115,6 +115,8 @@ ACCEPTED = [
      "H/w exactly at the damped limit: either verdict"),
     ("sbopt/physics/tension.py", '.lstrip("; ")', '.lstrip("XX; XX")',
      "no note starts with X"),
+    ("sbopt/problems/verdict.py", "empty.astype(np.int64)", "astype(None)",
+     "the dtype of an empty array"),
 ]
 """Survivors judged equivalent, each with the reason (the README lists them)."""
 

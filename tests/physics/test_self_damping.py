@@ -323,3 +323,32 @@ def test_a_unit_slip_message_in_full():
         k_edge = field.k * edge / zeta(field.k)
         check_plausible(dataclasses.replace(field, k=k_edge * (1 + 1e-12 if edge < 0.01 else
                                                                1 - 1e-12)), DRAKE)
+
+
+def test_conversions_and_any_law_as_a_power_law_by_hand():
+    """convert_k is the identity by default; y as y/D multiplies k by D^l, T in kN divides it
+    by 1000^n. A non-default Eq 2.8 (C = 10000, exponents 1.5 / 0.3 / 1.8) becomes the power
+    law k = 4 pi^3 m C (2/D)^beta, l = 2 + beta, m = 3 + alpha, n = gamma; a y/D unit slip is
+    reported with k as it was given."""
+    from sbopt.physics.self_damping import convert_k
+
+    assert convert_k(7.0, 2.44, 2.76, 0.028) == 7.0
+    assert convert_k(7.0, 2.44, 2.76, 0.028, to_y_over_d=True) == pytest.approx(
+        7.0 * 0.028**2.44, rel=1e-15)
+    assert convert_k(7.0, 2.44, 2.76, 0.028, to_kilonewton=True) == pytest.approx(
+        7.0 / 1000.0**2.76, rel=1e-15)
+    eq = ThesisSelfDamping(c=10000.0, alpha=1.5, beta=0.3, gamma=1.8)
+    law = as_power_law(eq, DRAKE)
+    assert (law.l, law.m, law.n) == pytest.approx((2.3, 4.5, 1.8))
+    assert law.k == pytest.approx(4 * math.pi**3 * 1.628 * 10000.0 * (2 / 0.028143) ** 0.3,
+                                  rel=1e-12)
+    assert law.diameter_m == DRAKE.diameter_m and law.mass_per_length_kg_m == 1.628
+    with pytest.raises(TypeError, match=r"^cannot express 'zeta' as a power law$"):
+        as_power_law("zeta", DRAKE)
+    field = self_damping_law("noiseux-1991", DRAKE)
+    k_yd_typed = field.k * 1e9  # far off in every unit system
+    import re
+
+    with pytest.raises(ValueError, match="^" + re.escape(f'k = {k_yd_typed:.4g} (k_units = '
+                                                         '"y/D") implies')):
+        power_law(k_yd_typed, 2.44, 5.63, 2.76, DRAKE, "y/D")

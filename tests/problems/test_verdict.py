@@ -134,3 +134,78 @@ def test_the_safe_border_line_follows_the_conductors_layers():
     assert layers_of(conductor("penguin")) == "single-layer"
     assert layers_of(conductor("drake")) == "multi-layer"
     assert default_fatigue(conductor("penguin")).layers == "single-layer"
+
+
+def test_every_limit_source_and_fatigue_statement_in_full():
+    """The words a report and a crew sheet print beside a limit and a life: 150 zero-to-peak
+    on the outer wire is the vendors' damping-study level (IEC 61897's test level), any other
+    value is "as given", a solid-beam strain is flagged, and every outer-wire limit sits beside
+    the safe border line's 127 at 5e8 cycles; the fatigue inputs in words."""
+    from sbopt.problems.placement import Fatigue
+    from sbopt.problems.verdict import fatigue_statement
+
+    sbl = ("; the CIGRE safe border line gives 127 zero-to-peak at 5e8 cycles (263 N^-0.17 MPa, "
+           "E = 69 GPa)")
+    vendors = ("; 150 zero-to-peak on the outer aluminium wire of multi-layer ACSR is the level "
+               "vendors' damping studies use and IEC 61897's efficacy test level (not a life "
+               "limit)")
+    for method in ("outer-wire", "poffenberger-swart", "fymax"):
+        assert limit_source(150.0, "zero-to-peak", method) == \
+            "150 microstrain zero-to-peak as given" + vendors + sbl
+        assert limit_source(300.0, "peak-to-peak", method) == \
+            "300 microstrain peak-to-peak as given" + vendors + sbl
+        assert limit_source(150.0, "peak-to-peak", method) == \
+            "150 microstrain peak-to-peak as given" + sbl
+        assert limit_source(200.0, "zero-to-peak", method) == \
+            "200 microstrain zero-to-peak as given" + sbl
+        assert limit_source(150.0, "zero-to-peak", method, short=True) == (
+            "150 zero-to-peak, outer wire: the vendors' damping-study level (IEC 61897 test "
+            "level); safe border line 127 at 5e8 cycles")
+        assert limit_source(200.0, "zero-to-peak", method, short=True) == (
+            "200 zero-to-peak, outer wire, as given; safe border line 127 at 5e8 cycles")
+    for method in ("solid-beam", "legacy-thesis"):
+        assert limit_source(150.0, "zero-to-peak", method) == (
+            "150 microstrain zero-to-peak as given (not an outer-wire strain: limits refer to "
+            "the outer wire)")
+        assert limit_source(150.0, "zero-to-peak", method, short=True) == (
+            "150 zero-to-peak, not an outer-wire strain, as given; safe border line 127 at "
+            "5e8 cycles")
+    assert limit_source(None, "zero-to-peak", "outer-wire", short=True) == "no strain limit given"
+    head = ("CIGRE/EPRI safe border line (EPRI Orange Book p. 3-30) on the Poffenberger-Swart "
+            "outer-wire stress (EI_min, zero-to-peak), Miner's rule; ")
+    f = Fatigue(weibull_shape=2.5, weibull_scale_m_s=3.5, layers="single-layer",
+                time_fraction=0.25)
+    assert fatigue_statement(f, True) == head + (
+        "single-layer safe border line; Weibull wind k = 2.5, c = 3.5 m/s (as given in "
+        "[fatigue]); the EBM amplitude held for 25 % of the hours in the band")
+    assert fatigue_statement(DEFAULT_FATIGUE, False) == head + (
+        "multi-layer safe border line; Weibull wind k = 2, c = 4 m/s (sbopt's default: shape "
+        "2 = Rayleigh, as IEC 61400-1 takes the normal wind; scale 4 m/s is an assumed "
+        "light-wind site, give your site's); the EBM amplitude held for 100 % of the hours "
+        "in the band")
+
+
+def test_power_split_against_the_span_models_own_balance_and_no_verdict_when_forced():
+    """The self-damping over the dampers' power at the governing frequency equals what the
+    coupled EBM of the span with those dampers (sbopt.physics.ebm, not the evaluator) gives at
+    that frequency; a forced problem has none."""
+    import dataclasses
+
+    from sbopt.physics.ebm import ebm_coupled
+    from sbopt.physics.wind_power import curve
+    from sbopt.problems.placement import Layouts
+
+    p = _problem(1300.0)
+    lay = Layouts(np.array([[1.2]]), np.zeros((1, 0)), np.zeros((1, 1), np.int64),
+                  np.zeros((1, 0), np.int64))
+    v = layout_verdict(p, lay)
+    f = v["governing_frequency_hz"][0]
+    span = p.span.with_dampers([dataclasses.replace(p.damper, position_m=1.2)])
+    cur = curve("cigre", p.excitation.turbulence_intensity)
+    r = ebm_coupled(span, [f], cur, p.excitation.damping)
+    want = r.self_damping_w[0] / r.damper_power_w[0].sum()
+    assert 0.05 < want < 20
+    # within 2 %: the band's values off the refined peaks come from the evaluator's fast pass
+    assert v["self_damping_over_damper_power"][0] == pytest.approx(want, rel=2e-2)
+    forced = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation, kind="point"))
+    assert layout_verdict(forced, lay) is None
