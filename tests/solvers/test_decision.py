@@ -186,3 +186,96 @@ def test_the_tb273_floor_holds_at_each_end_of_an_asymmetric_layout():
     r = recommend([both], {"one-end-rule": one_end}, OBJS, LIMIT, min_per_end=1,
                   min_reason="TB 273")
     assert r["design"] is both and r["best_rule"] is None
+
+
+def test_rules_only_and_a_feasible_rule_where_no_optimised_design_is():
+    """No optimised design (the optimiser found none, or the front was empty): the rules are
+    decided by the same rule, fewest dampers then margin; an infeasible front loses to any
+    feasible rule, whose margin and governing limit are then the answer's; rules that leave an
+    end bare are out where TB 273 needs dampers at each end."""
+    one = item(([1.1], [1.1]), 140.0)
+    two = item(([1.1, 2.2], [1.1, 2.2]), 90.0)
+    wide = item(([1.3], [1.3]), 100.0)
+    lopsided = item(([1.2, 2.4], []), 50.0)
+    rules = {"two": two, "one": one, "wide": wide, "lopsided": lopsided}
+    r = recommend([], rules, OBJS, LIMIT, min_per_end=1, min_reason="TB 273")
+    assert r["design"] is wide and r["meets_limits"] is True
+    assert r["margin"] == pytest.approx(50.0 / 150.0)
+    assert r["best_rule"] == "wide" and r["equals_rule"] == "wide"
+    assert r["best_rule_margin"] == pytest.approx(50.0 / 150.0)
+    assert r["governing_limit"] == "max_clamp_strain_microstrain"
+    r = recommend([], rules, OBJS, LIMIT)  # without the floor: 2 dampers, the largest margin
+    assert r["design"] is lopsided and r["dampers_per_end"] == [2, 0]
+    bad_front = [item(([1.0], [1.0]), 180.0), item(([2.0], [2.0]), 170.0)]
+    r = recommend(bad_front, {"one": one}, OBJS, LIMIT)
+    assert r["design"] is one and r["meets_limits"] is True
+    assert r["margin"] == pytest.approx(10.0 / 150.0)
+    assert r["governing_limit"] == "max_clamp_strain_microstrain"
+    assert r["improvement_pct"] == pytest.approx(0.0)
+    assert "6.7 % margin" in r["reason"]
+    # a rule with as many dampers and a larger margin than the optimised design wins too
+    r = recommend([item(([1.0], [1.0]), 130.0)], {"wide": wide}, OBJS, LIMIT)
+    assert r["design"] is wide
+    # ...and one with the same margin does not displace it
+    same = item(([1.7], [1.7]), 130.0)
+    design = item(([1.0], [1.0]), 130.0)
+    assert recommend([design], {"same": same}, OBJS, LIMIT)["design"] is design
+    with pytest.raises(ValueError, match=r"^nothing to decide between: the front and the "
+                                         r"rules are empty$"):
+        recommend([], {}, OBJS, LIMIT)
+    with pytest.raises(ValueError, match=r"^decision rule 'best': one of fewest-then-margin, "
+                                         r"knee$"):
+        recommend([one], {}, OBJS, LIMIT, rule="best")
+    assert recommend([one], {}, OBJS, LIMIT)["reason"].endswith(
+        "(6.7 % margin). No rule of thumb meets the limits.")
+
+
+def test_metric_words_and_units_for_every_kind_of_metric():
+    """Words as the report prints them (sbopt's metric names: max_<what>[_<band>]_<unit>,
+    robust_ and spread_ prefixes)."""
+    from sbopt.solvers.decision import metric_unit, metric_words
+
+    table = {
+        "max_clamp_strain_microstrain": "worst suspension-clamp strain (microstrain)",
+        "max_clamp_strain_low_microstrain":
+            "worst suspension-clamp strain, low wind band (microstrain)",
+        "robust_max_clamp_strain_microstrain":
+            "worst suspension-clamp strain, worst over the uncertainty set (microstrain)",
+        "spread_max_clamp_strain_microstrain":
+            "spread of the worst suspension-clamp strain (microstrain)",
+        "max_damper_clamp_strain_microstrain": "worst damper-clamp strain (microstrain)",
+        "max_amplitude_over_diameter": "largest antinode amplitude over D",
+        "max_damper_clamp_displacement_mm": "largest damper-clamp displacement (mm)",
+        "max_damper_power_w": "largest power one damper dissipates (W)",
+        "damper_count": "number of dampers",
+        "fatigue_life_years": "fatigue life (years)",
+        "robust_fatigue_life_years": "fatigue life, worst over the uncertainty set (years)",
+        "spread_fatigue_life_years": "spread of the fatigue life (years)",
+        "fatigue_damage_per_year": "fatigue damage per year",
+        "some_new_metric_mm": "some new metric (mm)",
+        "plain_ratio": "plain ratio",
+    }
+    for name, words in table.items():
+        assert metric_words(name) == words, name
+        unit = words[words.rindex("(") + 1:-1] if words.endswith(")") else ""
+        assert metric_unit(name) == unit, name
+        bare = words[: words.rindex(" (")] if words.endswith(")") else words
+        assert metric_words(name, unit=False) == bare, name
+
+
+def test_margins_at_the_edges():
+    """A limit of 0 counts in absolute terms; the smallest margin governs, the first of two
+    equal ones; robust values are used only when asked; designs exactly at the installation
+    tolerance apart are one design, a custom tolerance is honoured."""
+    it = {"constraint_values": {"a": 3.0, "b": 6.0}, "robust": {"robust_a": 9.0}}
+    assert margin(it, {"a": 0.0}) == (-3.0, "a")
+    assert margin(it, {"a": 10.0, "b": 20.0}) == (pytest.approx(0.7), "a")
+    assert margin(it, {"b": 20.0, "a": 10.0}) == (pytest.approx(0.7), "b")
+    assert margin(it, {"a": 10.0, "b": 7.0}) == (pytest.approx(1 / 7), "b")
+    assert margin(it, {"a": 10.0}) == (pytest.approx(0.7), "a")
+    assert margin(it, {"a": 10.0}, robust=True) == (pytest.approx(0.1), "a")
+    a = item(([1.0], [2.0]), 100.0)
+    b = item(([1.0 + 0.0075], [2.0]), 100.0)
+    assert dedupe([a, b], tolerance_m=0.0075 + 1e-12) == [a]
+    assert dedupe([a, b], tolerance_m=0.005) == [a, b]
+    assert len(recommend([a, b], {}, OBJS, LIMIT, tolerance_m=0.005)["design"]["ends"]) == 2
