@@ -279,3 +279,51 @@ def test_margins_at_the_edges():
     assert dedupe([a, b], tolerance_m=0.0075 + 1e-12) == [a]
     assert dedupe([a, b], tolerance_m=0.005) == [a, b]
     assert len(recommend([a, b], {}, OBJS, LIMIT, tolerance_m=0.005)["design"]["ends"]) == 2
+
+
+def test_every_reason_in_full():
+    """The reason a report and a crew sheet print, sentence by sentence, for each branch of
+    the rule: no limits (nominal and robust), none met, met by margin, robust margin or knee,
+    the best rule beaten (with its gain, or without a value to compare), no rule feasible."""
+    lay = ("1 + 2 damper(s), mm from the suspension point — start: 1000 mm (heavy-to-mid); "
+           "end: 1500 mm (heavy-to-mid), 2500 mm (heavy-to-mid).")
+    d = item(([1.0], [1.5, 2.5]), 120.0)
+    r = recommend([d], {}, OBJS, {})
+    assert r["reason"] == lay + (
+        " No limits are given, so this is the lowest worst suspension-clamp strain "
+        "(microstrain) found; give [constraints] for a recommendation that meets limits with "
+        "the fewest dampers.")
+    assert r["layout_words"] == lay
+    rob = item(([1.0], [1.5, 2.5]), 120.0, robust=130.0)
+    assert recommend([rob], {}, OBJS, {})["reason"] == lay + (
+        " No limits are given, so this is the lowest worst case of the worst suspension-clamp "
+        "strain (microstrain) over the uncertainty set; give [constraints] for a "
+        "recommendation that meets limits with the fewest dampers.")
+    over = item(([1.0], [1.5, 2.5]), 180.0)
+    assert recommend([over], {}, OBJS, LIMIT)["reason"] == lay + (
+        " No layout found meets every limit: this one violates them least (worst "
+        "suspension-clamp strain 180 microstrain against the limit 150 microstrain, 20.0 % "
+        "over). Add dampers, change the damper or the tension.")
+    rule = item(([1.2], [1.2, 2.2]), 135.0)
+    assert recommend([d], {"epri": rule}, OBJS, LIMIT)["reason"] == lay + (
+        " The fewest dampers that meet every limit, then the largest margin: worst "
+        "suspension-clamp strain 120 microstrain against the limit 150 microstrain (20.0 % "
+        "margin). Best feasible rule of thumb: 'epri' with 10.0 % margin, 11.1 % lower worst "
+        "suspension-clamp strain.")
+    assert recommend([rob], {}, OBJS, LIMIT)["reason"] == lay + (
+        " The fewest dampers that meet every limit, then the largest robust margin: worst "
+        "suspension-clamp strain, worst case over the uncertainty set 130 microstrain "
+        "against the limit 150 microstrain (13.3 % margin). No rule of thumb meets the "
+        "limits.")
+    objs = ["max_clamp_strain_low_microstrain", "max_clamp_strain_high_microstrain"]
+    k = dict(d, objectives=dict(zip(objs, (1.0, 2.0))))
+    assert recommend([k], {}, objs, LIMIT, rule="knee")["reason"] == lay + (
+        " The fewest dampers that meet every limit, then the knee of the front: worst "
+        "suspension-clamp strain 120 microstrain against the limit 150 microstrain (20.0 % "
+        "margin). No rule of thumb meets the limits.")
+    ratio = {"max_amplitude_over_diameter": 0.5}
+    a = dict(d, constraint_values={"max_amplitude_over_diameter": 0.25})
+    assert recommend([a], {}, ["max_amplitude_over_diameter"], ratio)["reason"] == lay + (
+        " The fewest dampers that meet every limit, then the largest margin: largest antinode "
+        "amplitude over D 0.25 against the limit 0.5 (50.0 % margin). No rule of thumb meets "
+        "the limits.")
