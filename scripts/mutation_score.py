@@ -117,6 +117,10 @@ ACCEPTED = [
      "no note starts with X"),
     ("sbopt/problems/verdict.py", "empty.astype(np.int64)", "astype(None)",
      "the dtype of an empty array"),
+    ("sbopt/problems/verdict.py", "problem.span.conductor), uncertainty=None)",
+     "problem.span.conductor), )", "the verdict's metrics are the nominal ones with or "
+     "without the uncertainty set (dropping it saves the scenarios' work; "
+     "tests/problems/test_verdict.py checks the equality)"),
 ]
 """Survivors judged equivalent, each with the reason (the README lists them)."""
 

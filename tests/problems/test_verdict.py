@@ -209,3 +209,25 @@ def test_power_split_against_the_span_models_own_balance_and_no_verdict_when_for
     assert v["self_damping_over_damper_power"][0] == pytest.approx(want, rel=2e-2)
     forced = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation, kind="point"))
     assert layout_verdict(forced, lay) is None
+
+
+def test_the_verdict_is_the_nominal_spans_even_with_an_uncertainty_set():
+    """Life, strain and power split are stated for the span as given: an [uncertainty] table
+    (tension 18-22 % RTS here) changes the decision's margins, not the verdict's numbers."""
+    import dataclasses
+
+    from sbopt.problems.placement import Layouts
+
+    doc = {"conductor": {"catalogue": "Drake"},
+           "span": {"length": 400.0, "catenary_parameter": 1300.0, "terrain_category": 1},
+           "damper": {"catalogue": "barry-4r"}, "excitation": {"kind": "ebm"},
+           "design": {"dampers_per_end": [0, 1]},
+           "objectives": {"minimise": ["max_clamp_strain_microstrain"]},
+           "constraints": {"max_clamp_strain_microstrain": 150.0},
+           "uncertainty": {"messenger_loss_factor": [0.05, 0.2]}}
+    robust = parse_problem(doc).problem
+    assert robust.uncertainty is not None
+    nominal = dataclasses.replace(robust, uncertainty=None)
+    lay = Layouts(np.array([[1.2]]), np.zeros((1, 0)), np.zeros((1, 1), np.int64),
+                  np.zeros((1, 0), np.int64))
+    assert layout_verdict(robust, lay) == layout_verdict(nominal, lay)
