@@ -61,9 +61,15 @@ GUARDS = {
 """Module -> the test files that mirror it (mutmut runs, of these, the tests that reach the
 mutated function)."""
 
-SAMPLED = {"sbopt/physics/ebm_coupled.py": 300}
+SAMPLED = {"sbopt/physics/ebm_coupled.py": 300, "sbopt/run/schedule.py": 200}
 """Modules whose every mutant would take hours (each surviving mutant of the coupled EBM runs
-its FE root scans): a seeded random sample, whose score estimates the module's."""
+its FE root scans, of the schedule a line sweep): a seeded random sample, whose score
+estimates the module's."""
+
+FORKSERVER = {"sbopt/run/schedule.py"}
+"""Modules whose tests start worker processes (a line sweep on joblib's loky): each mutant's
+process is forked from a clean server, not from the one that ran the stats (a loky executor
+inherited by fork hangs)."""
 
 ACCEPTED = [
     # (module, text of the original line, text of the mutated line, why it is equivalent)
@@ -172,7 +178,8 @@ def write_config(tree: Path, module: str) -> None:
                f"pytest_add_cli_args_test_selection = {json.dumps(GUARDS[module])}\n"
                'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]\n'
                'also_copy = ["problems", "scripts", "README.md"]\n'
-               "use_git_change_detection = false\n")
+               "use_git_change_detection = false\n"
+               + ('process_isolation = "forkserver"\n' if module in FORKSERVER else ""))
     tail = "" if end < 0 else text[end:]
     (tree / "pyproject.toml").write_text(text[:start] + section + tail)
 

@@ -401,3 +401,80 @@ def test_an_infeasible_job_fails_in_words_not_a_traceback(client, tmp_path):
     job = client.get(f"/jobs/{r.json()['id']}").json()
     assert job["status"] == "failed" and job["error"].startswith("no layout meets the")
     assert "Traceback" not in job["error"] and "Loosen the limits" in job["error"]
+
+
+def test_the_security_helpers_one_by_one():
+    """Host names as a browser sends them (ports, IPv6 brackets, case), same-origin by Origin
+    then Referer, sessions and sign-in limits on a clock the test moves, uploads by plain
+    name."""
+    import asyncio
+
+    from sbopt.service.security import (CSRF_COOKIE, SESSION_COOKIE, WRITE_METHODS,
+                                        SessionStore, SignInLimiter, _host_name, default_hosts,
+                                        host_allowed, read_uploads, same_origin)
+
+    assert (SESSION_COOKIE, CSRF_COOKIE) == ("sbopt_session", "sbopt_csrf")
+    assert WRITE_METHODS == ("POST", "PUT", "PATCH", "DELETE")
+    loop = frozenset({"localhost", "127.0.0.1", "::1"})
+    assert default_hosts() == loop and default_hosts("0.0.0.0") == loop
+    assert default_hosts("::") == loop
+    assert default_hosts("[FE80::1]") == loop | {"fe80::1"}
+    assert default_hosts("Lines.Example") == loop | {"lines.example"}
+    assert _host_name("Example.com:8000") == "example.com"
+    assert _host_name(" [::1]:8000 ") == "::1" and _host_name("[::1") == "[::1"
+    assert _host_name("::1") == "::1" and _host_name("example.com") == "example.com"
+    assert host_allowed("LOCALHOST:8000", loop) and not host_allowed("evil.com", loop)
+    assert not host_allowed("", loop) and not host_allowed(None, loop)
+    own = {"host": "Sbopt.Example:8000"}
+    assert same_origin(dict(own, origin="http://sbopt.example:8000"), "http")
+    assert not same_origin(dict(own, origin="https://sbopt.example:8000"), "http")
+    assert not same_origin(dict(own, origin="http://evil.example"), "http")
+    assert not same_origin(dict(own, origin="null", referer="http://sbopt.example:8000/x"),
+                           "http")  # Origin decides when present
+    assert same_origin(dict(own, referer="http://sbopt.example:8000/ui/jobs?x=1"), "http")
+    assert not same_origin(dict(own, referer="http://evil.example/ui"), "http")
+    assert same_origin(own, "http") and same_origin(dict(own, referer=""), "http")
+
+    now = [1000.0]
+    store = SessionStore(hours=2.0, clock=lambda: now[0])
+    assert store.seconds == 7200.0
+    sid = store.start()
+    assert len(sid) >= 40 and store.valid(sid) and not store.valid(None)
+    assert not store.valid("") and not store.valid("forged")
+    now[0] += 7199.0
+    assert store.valid(sid)
+    now[0] += 1.0
+    assert not store.valid(sid) and sid not in store._ids  # expired at 2 h, and forgotten
+    other = store.start()
+    store.end(other)
+    assert not store.valid(other)
+    store.end(None)  # signing out twice, or without a session, is harmless
+    old = store.start()
+    now[0] += 7200.0
+    store.start()  # a new sign-in clears the expired ones
+    assert old not in store._ids
+
+    limiter = SignInLimiter(attempts=3, window_s=60.0, clock=lambda: now[0])
+    for _ in range(2):
+        limiter.failed("10.0.0.1")
+    assert not limiter.blocked("10.0.0.1")
+    limiter.failed("10.0.0.1")
+    assert limiter.blocked("10.0.0.1") and not limiter.blocked("10.0.0.2")
+    now[0] += 59.9
+    assert limiter.blocked("10.0.0.1")
+    now[0] += 0.1
+    assert not limiter.blocked("10.0.0.1")  # a minute later the old failures are gone
+
+    class Upload:
+        def __init__(self, filename, text):
+            self.filename, self._text = filename, text
+
+        async def read(self):
+            return self._text.encode("utf-8")
+
+    got = asyncio.run(read_uploads([Upload("../../etc/a.toml", "x = 1"),
+                                    Upload("b.csv", "é")]))
+    assert got == {"a.toml": "x = 1", "b.csv": "é"}
+    assert asyncio.run(read_uploads([Upload(None, "y")])) == {"": "y"}
+    with pytest.raises(ValueError, match=r"^two files named 'a.toml': give each file once$"):
+        asyncio.run(read_uploads([Upload("a.toml", "1"), Upload("x/a.toml", "2")]))
