@@ -196,3 +196,133 @@ def test_the_schedules_orientation_follows_the_drawn_layout():
         words[f] = set(schedule_table([rec], None)["orientation"])
     assert words[fits[0]] == {"heavy-to-mid-span"}
     assert words[1 - fits[0]] == {"heavy-to-span-end"}
+
+
+def _record(index=0, **over):
+    """A done case record as a sweep writes it (the fields the schedule reads), by hand."""
+    rec = {"id": f"case-{index}", "index": index, "status": "done",
+           "line": {"span_id": f"S{index}", "from_tower": f"T{index}",
+                    "to_tower": f"T{index + 1}"},
+           "problem": {"conductor": {"catalogue": "Drake"}, "damper": {"catalogue": "barry-4r"},
+                       "span": {"length": 350.0}, "objectives": {}},
+           "constraints": {"max_clamp_strain_microstrain": 150.0},
+           "conditions": {"tension_n": 27840.4, "tension_percent_rts": 20.004,
+                          "catenary_parameter_m": 1743.84, "tb273_verdict": "needs dampers"},
+           "chosen": {"positions_m": [1.2, 348.5, 347.3], "distances_from_end_m": [1.2, 1.5, 2.7],
+                      "ends": ["x0", "xL", "xL"],
+                      "orientations": ["heavy-to-end", "heavy-to-mid", "heavy-to-end"],
+                      "objectives": {"max_clamp_strain_microstrain": 121.23456},
+                      "constraint_values": {"max_clamp_strain_microstrain": 121.23456},
+                      "feasible": True},
+           "recommendation": {"meets_limits": True}}
+    rec.update(over)
+    return rec
+
+
+def test_schedule_rows_from_hand_built_records():
+    """Rows, per end outwards, distances from the clamp mouth (offset 0.1 m) to the mm, the
+    crew's orientation words, the case's conditions rounded as the columns say, every note;
+    a failed case and a bare span get one row each."""
+    from sbopt.run.schedule import schedule_table
+
+    flagged = _record(1, chosen={**_record()["chosen"], "flags": {
+        "ebm_frequencies_at_curve_limit": 3, "ebm_frequencies_below_curve_data": 2,
+        "ebm_cigre_constant_share": 0.6}}, recommendation={"meets_limits": False})
+    bare = _record(2, chosen={**_record()["chosen"], "positions_m": [],
+                              "distances_from_end_m": [], "ends": [], "orientations": []})
+    failed = {"id": "case-3", "index": 3, "status": "failed", "error": "boom",
+              "problem": {"objectives": {"strain_convention": "peak-to-peak"}}}
+    t = schedule_table([failed, bare, flagged, _record(0)], clamp_mouth_offset_m=0.1)
+    assert list(t["span_id"]) == ["S0", "S0", "S0", "S1", "S1", "S1", "S2", "case-3"]
+    first = t.iloc[:3]
+    assert list(first["end"]) == ["T0", "T1", "T1"]
+    assert list(first["damper"]) == [1, 1, 2]
+    assert list(first["distance_from_clamp_m"]) == [1.1, 1.4, 2.6]
+    assert list(first["orientation"]) == ["heavy-to-span-end", "heavy-to-mid-span",
+                                          "heavy-to-span-end"]
+    assert list(first["dampers_per_end"]) == [1, 2, 2]
+    row = first.iloc[0]
+    assert (row["worst_clamp_strain_microstrain"], row["limit_microstrain"]) == (121.235, 150.0)
+    assert (row["tension_n"], row["tension_percent_rts"], row["catenary_parameter_m"]) == (
+        27840, 20.0, 1743.8)
+    assert (row["damper_type"], row["conductor"], row["span_length_m"]) == (
+        "barry-4r", "Drake", 350.0)
+    assert row["measured_from"] == "clamp mouth (100 mm from the suspension point)"
+    assert bool(row["meets_limits"]) is True
+    assert (row["tb273_verdict"], row["strain_convention"], row["note"]) == (
+        "needs dampers", "zero-to-peak", "")
+    assert t.iloc[3]["note"] == (
+        "no layout found meets every limit; EBM amplitude at the wind curve's limit at 3 "
+        "frequencies: strain a lower bound; largest loop below the wind curve's first data "
+        "point at 2 frequencies; the CIGRE curve's constant term feeds 60 % of the wind input "
+        "where the layout is worst")
+    assert not t.iloc[3]["meets_limits"]
+    b = t.iloc[6]
+    assert (b["end"], b["dampers_per_end"], b["note"]) == (
+        "", 0, "no damper needed (bare span meets the limits)")
+    f = t.iloc[7]
+    assert (f["note"], f["strain_convention"], bool(f["meets_limits"])) == (
+        "case failed: boom", "peak-to-peak", False)
+    one_end = _record(4, chosen={**_record()["chosen"], "positions_m": [1.2],
+                                 "distances_from_end_m": [1.2], "ends": ["x0"],
+                                 "orientations": ["symmetric"]},
+                      line={"span_id": "S4"})
+    t = schedule_table([one_end], clamp_mouth_offset_m=None)
+    assert list(t["end"]) == ["start", "end"] and list(t["dampers_per_end"]) == [1, 0]
+    assert list(t["orientation"]) == ["symmetric", ""]
+    assert t.iloc[0]["distance_from_clamp_m"] == 1.2
+    assert t.iloc[0]["measured_from"] == "suspension point"
+
+
+def test_schedule_helpers_by_hand():
+    from sbopt.run.schedule import (conductor_name, damper_type, measured_from,
+                                    strain_convention, worst_clamp_strain)
+
+    assert damper_type({"problem": {"damper": {"name": "my 4R"}}}) == "my 4R"
+    assert damper_type({"problem": {"damper": {"model": "lumped"}}}) == \
+        "lumped damper as given (no name)"
+    assert damper_type({}) == "double-beam damper as given (no name)"
+    assert conductor_name({"problem": {"conductor": {"name": "Hawk"}}}) == "Hawk"
+    assert conductor_name({"problem": None}) == "as given (no name)"
+    assert measured_from(0.0) == "clamp mouth (0 mm from the suspension point)"
+    assert measured_from(0.0625) == "clamp mouth (62 mm from the suspension point)"
+    assert strain_convention({}) == "zero-to-peak"
+    bands = {"chosen": {"objectives": {"max_clamp_strain_low_microstrain": 90.0,
+                                       "max_clamp_strain_high_microstrain": 130.0,
+                                       "max_damper_power_w": 4.0}},
+             "constraints": {"max_damper_power_w": 9.0,
+                             "max_clamp_strain_high_microstrain": 140.0}}
+    assert worst_clamp_strain(bands) == (130.0, 140.0)
+    assert worst_clamp_strain({"chosen": {"objectives": {"x": 1.0}}}) == (None, None)
+    own = {"chosen": {"objectives": {"max_clamp_strain_microstrain": 80.0},
+                      "constraint_values": {"max_clamp_strain_microstrain": 81.0}}}
+    assert worst_clamp_strain(own) == (81.0, None)
+
+
+def test_the_xlsx_cells_by_hand(tmp_path):
+    """The header block (bold keys, text values), the unit headers, text kept as text even
+    when it starts with '=', empty cells left empty, panes frozen under the headers."""
+    from openpyxl import load_workbook
+
+    from sbopt.run.schedule import SCHEDULE_UNITS, write_schedule_xlsx
+
+    table = pd.DataFrame({"span_id": ["=S1", "S2"], "distance_from_clamp_m": [1.25, None],
+                          "dampers_per_end": pd.array([1, None], dtype="Int64"),
+                          "tb273_verdict": ["needs dampers", ""]})
+    path = tmp_path / "s.xlsx"
+    write_schedule_xlsx(path, table, {"line": "L1", "sbopt": 1})
+    ws = load_workbook(path).active
+    assert ws.title == "schedule"
+    assert [ws.cell(1, 1).value, ws.cell(1, 2).value, ws.cell(2, 1).value,
+            ws.cell(2, 2).value] == ["line", "L1", "sbopt", "1"]
+    assert ws.cell(1, 1).font.bold and ws.cell(2, 2).data_type == "s"
+    assert ws.cell(3, 1).value is None  # a blank row before the table
+    assert [ws.cell(4, j).value for j in range(1, 5)] == [
+        "span id", SCHEDULE_UNITS["distance_from_clamp_m"], "dampers per end", "tb273 verdict"]
+    assert ws.cell(4, 2).font.bold
+    assert ws.cell(5, 1).value == "=S1" and ws.cell(5, 1).data_type == "s"
+    assert (ws.cell(5, 2).value, ws.cell(5, 3).value) == (1.25, 1)
+    assert ws.cell(6, 2).value is None and ws.cell(6, 3).value is None
+    assert ws.freeze_panes == "A5"
+    write_schedule_xlsx(tmp_path / "empty.xlsx", table.iloc[:0], {})
+    assert load_workbook(tmp_path / "empty.xlsx").active.freeze_panes is None
