@@ -18,6 +18,8 @@ their slips are the business of scripts/slip_check.py and the kernel-against-num
 Slow: hours for every module on 2 cores; not in CI. One module:
     python scripts/mutation_score.py --only sbopt/physics/tension.py
 Usage: python scripts/mutation_score.py [--only PATH ...] [--jobs 2] [--goal 90] [--keep DIR]
+                                       [--json FILE] [--sample N] [--seed 0]
+       python scripts/mutation_score.py --from FILE [--no-survivors] [--check]
 """
 
 from __future__ import annotations
@@ -309,12 +311,15 @@ def main(argv=None) -> int:
     ap.add_argument("--from", dest="source", type=Path,
                     help="print the table of a recorded run instead of running")
     ap.add_argument("--no-survivors", action="store_true", help="print the table only")
+    ap.add_argument("--check", action="store_true", help="with --from: exit 1 when the score "
+                    "is under --goal (a run always does)")
     ap.add_argument("--sample", type=int, help="run a random sample of this many mutants per "
                     "module (default all; SAMPLED marks the modules sampled by default)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sample")
     args = ap.parse_args(argv)
     if args.source:
-        return report(json.loads(args.source.read_text()), args.goal, not args.no_survivors)
+        code = report(json.loads(args.source.read_text()), args.goal, not args.no_survivors)
+        return code if args.check else 0
     modules = configured_modules()
     missing = sorted(set(modules) ^ set(GUARDS))
     if missing:

@@ -163,3 +163,100 @@ def test_shipped_line_parses_as_sixteen_spans_in_two_terrains():
     assert iu == {1: 0.11, 2: 0.18}
     assert spec.cases[0]["line"]["from_tower"] == "T100"
     assert spec.cases[-1]["line"]["to_tower"] == "T116"
+
+
+BAD_LISTS = [
+    ("", None, "line.spans", "SRC is empty; it needs a header row and one row per span"),
+    ("span_id,length_m,tension_n\n", None, "line.spans", "SRC has a header but no span rows"),
+    ("span_id,length_m,tension_n\n# dropped,300,25000\n", 2, "(all)",
+     "begins with '#' after the header: comments go only before the header row, and a span "
+     "id may not begin with '#'"),
+    ('span_id,length_m,tension_n\n"A,300,25000\n', 2, "(all)",
+     "an unclosed quote: a cell may not hold a line break"),
+    ("span_id,length_m,tension_n,colour\nA,300,25000,red\n", 1, "colour",
+     "unknown column; allowed: span_id, length_m, tension_n, tension_percent_rts, "
+     "catenary_parameter_m, temperature_c, from_tower, to_tower, terrain, conductor, damper"),
+    ("span_id,length_m,,tension_n\nA,300,,25000\n", 1, "(empty)",
+     "unknown column; allowed: span_id, length_m, tension_n, tension_percent_rts, "
+     "catenary_parameter_m, temperature_c, from_tower, to_tower, terrain, conductor, damper"),
+    ("span_id,length_m,tension_n,tension_n\nA,300,1,2\n", 1, "header", "a column appears twice"),
+    ("span_id,tension_n\nA,25000\n", 1, "length_m",
+     "missing column (span_id and length_m are required)"),
+    ("length_m,tension_n\n300,25000\n", 1, "span_id",
+     "missing column (span_id and length_m are required)"),
+    ("span_id,length_m\nA,300\n", 1, "tension_n",
+     "no tension column: give one of tension_n, tension_percent_rts, catenary_parameter_m, "
+     "temperature_c"),
+    ("span_id,length_m,tension_n,from_tower\nA,300,25000,T1\n", 1, "to_tower",
+     "give both from_tower and to_tower, or neither"),
+    ("span_id,length_m,tension_n,to_tower\nA,300,25000,T1\n", 1, "from_tower",
+     "give both from_tower and to_tower, or neither"),
+    ("span_id,length_m,tension_n\nA,300\n", 2, "(all)", "2 cells for 3 columns"),
+    ("span_id,length_m,tension_n\nA,3_00,25000\n", 2, "length_m",
+     "'3_00' is not a number (digits, a decimal point, an optional exponent)"),
+    ("span_id,length_m,tension_n\nA,1e999,25000\n", 2, "length_m", "'1e999' is not finite"),
+    ("span_id,length_m,tension_n\nA,0,25000\n", 2, "length_m", "must be > 0, got 0"),
+    ("span_id,length_m,tension_n\nA,300,-5\n", 2, "tension_n", "must be > 0, got -5"),
+    ("span_id,length_m,tension_n\n,300,25000\n", 2, "span_id", "empty; every span needs an id"),
+    ("span_id,length_m,tension_n\nA\x07,300,25000\n", 2, "span_id",
+     "'A\\x07': an id is at most 64 printable characters (no control characters)"),
+    ("span_id,length_m,tension_n\nA,300,25000\nA,310,25000\n", 3, "span_id", "'A' repeats row 2"),
+    ("span_id,length_m,tension_n,tension_percent_rts\nA,300,25000,20\n", 2,
+     "tension_n, tension_percent_rts",
+     "give exactly one tension cell per row, got 2 (tension_n, tension_percent_rts)"),
+    ("span_id,length_m,tension_n,tension_percent_rts\nA,300,,\n", 2,
+     "tension_n, tension_percent_rts", "give exactly one tension cell per row, got 0 (none)"),
+    ("span_id,length_m,temperature_c\nA,300,-5\n", 2, "temperature_c",
+     "a temperature needs a reference condition: give [line.reference] (temperature and "
+     "tension) in the sweep file or [span.reference] in the base span"),
+    ("span_id,length_m,tension_n,terrain\nA,300,25000,5\n", 2, "terrain",
+     "'5': a CIGRE TB 273 terrain category 1-4"),
+    ("span_id,length_m,tension_n,from_tower,to_tower\nA,300,25000,,T2\n", 2, "from_tower",
+     "empty; name both towers of every span"),
+    ("span_id,length_m,tension_n,from_tower,to_tower\nA,300,25000,T1,\n", 2, "to_tower",
+     "empty; name both towers of every span"),
+    ("span_id,length_m,tension_n,from_tower,to_tower\nA,300,25000,T1,T1\n", 2, "to_tower",
+     "a span joins two different towers"),
+]
+
+
+@pytest.mark.parametrize("csv, row, column, message", BAD_LISTS)
+def test_every_bad_span_list_message_in_full(tmp_path, csv, row, column, message):
+    """Each refusal names the file, the row and the column, and says what to do, word for
+    word (a slip in a message would leave a line engineer guessing)."""
+    with pytest.raises(SpanFileError) as err:
+        load_sweep(line(tmp_path, csv))
+    src = str(tmp_path / "spans.csv")
+    if row is None:
+        assert str(err.value) == f"{tmp_path / 'line.toml'}: line.spans: " + message.replace(
+            "SRC", src)
+    else:
+        assert err.value.field == f"row {row}, column {column}"
+        assert str(err.value) == f"{src}: row {row}, column {column}: {message}"
+
+
+BAD_SWEEPS = [
+    ('name = "x"\n', "base", "missing: the base problem file (a path)"),
+    ('base = "BASE"\ngrid = 3\n', "grid", "must be a table of key = [values]"),
+    ('base = "BASE"\n[grid]\n"span.length" = []\n', "grid.span.length",
+     "must be a non-empty list of values"),
+    ('base = "BASE"\ncases = 3\n', "cases", "must be an array of tables, written [[cases]]"),
+    ('base = "BASE"\ncases = []\n', "cases",
+     "an empty list: give at least one [[cases]] table, or leave cases out for the base "
+     "problem alone"),
+    ('base = "BASE"\n[line]\nspans = 3\n', "line.spans",
+     'missing: the span list, a CSV path (e.g. spans = "spans.csv")'),
+    ('base = "BASE"\n[line]\nspans = "spans.csv"\nreference = 3\n', "line.reference",
+     "must be a table (temperature and a tension)"),
+]
+
+
+@pytest.mark.parametrize("text, field, message", BAD_SWEEPS)
+def test_every_bad_sweep_message_in_full(tmp_path, text, field, message):
+    (tmp_path / "spans.csv").write_text("span_id,length_m,tension_n\nA,300,25000\n")
+    p = tmp_path / "s.toml"
+    p.write_text(text.replace("BASE", str(BASE)))
+    with pytest.raises(SpanFileError) as err:
+        load_sweep(p)
+    assert err.value.field == field
+    assert str(err.value).endswith(f"{field}: {message}")
