@@ -186,6 +186,14 @@ def write_config(tree: Path, module: str) -> None:
     (tree / "pyproject.toml").write_text(text[:start] + section + tail)
 
 
+_DIFFS = ("import json, sys\n"
+          "from mutmut.mutation.diff_apply import find_mutant, get_diff_for_mutant\n"
+          "names = json.load(sys.stdin)\n"
+          "print(json.dumps({n: get_diff_for_mutant(n, path=find_mutant(n).path) "
+          "for n in names}))\n")
+"""The diffs of many mutants in one process (``mutmut show`` starts one per mutant)."""
+
+
 def _mutant_names(tree: Path, module: str) -> list[str]:
     meta = tree / "mutants" / (module + ".meta")
     return sorted(json.loads(meta.read_text())["exit_code_by_key"])
@@ -226,14 +234,13 @@ def run_module(module: str, jobs: int, keep: Path | None, sample: int | None = N
         if not status:
             raise RuntimeError(f"{module}: mutmut gave no results\n{run.stdout[-3000:]}\n"
                                f"{run.stderr[-3000:]}")
-        diffs = {}
-        for name, st in status.items():
-            if st == "survived":
-                d = subprocess.run([sys.executable, "-m", "mutmut", "show", name], cwd=tmp,
-                                   env=env, capture_output=True, text=True).stdout
-                diffs[name] = "\n".join(l for l in d.splitlines()
-                                        if l.startswith(("+", "-")) and not
-                                        l.startswith(("+++", "---")))
+        survivors = [n for n, st in status.items() if st == "survived"]
+        shown_diffs = subprocess.run(
+            [sys.executable, "-c", _DIFFS], input=json.dumps(survivors), cwd=tmp, env=env,
+            capture_output=True, text=True, check=True).stdout
+        diffs = {name: "\n".join(l for l in d.splitlines() if l.startswith(("+", "-"))
+                                 and not l.startswith(("+++", "---")))
+                 for name, d in json.loads(shown_diffs).items()}
         accepted = {n: why for n, d in diffs.items() if (why := accepted_reason(module, d))}
         return {"module": module, "status": status, "diffs": diffs, "accepted": accepted,
                 "seconds": elapsed, "sampled_from": total if chosen is not None and
