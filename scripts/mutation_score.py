@@ -129,6 +129,29 @@ ACCEPTED = [
      "problem.span.conductor), )", "the verdict's metrics are the nominal ones with or "
      "without the uncertainty set (dropping it saves the scenarios' work; "
      "tests/problems/test_verdict.py checks the equality)"),
+    ("sbopt/store/atomic.py", "secrets.token_hex(6)", "secrets.token_hex(",
+     "the length of a random temporary name"),
+    ("sbopt/store/atomic.py", 'text.encode("utf-8")', 'text.encode("UTF-8")',
+     "codec names are case-insensitive"),
+    ("sbopt/service/security.py", '.decode("utf-8")', '.decode("UTF-8")',
+     "codec names are case-insensitive"),
+    ("sbopt/store/atomic.py", "p.unlink(missing_ok=True)", "p.unlink(missing_ok=",
+     "a temporary removed by another process between the listing and the unlink: a race "
+     "no test can time"),
+    ("sbopt/service/security.py", "secrets.token_urlsafe(32)", "secrets.token_urlsafe(",
+     "32 bytes is also the default length; one more byte is as unguessable"),
+    ("sbopt/service/security.py", 'h[1:h.find("]")]', 'h[1:h.rfind("]")]',
+     "a Host has one closing bracket"),
+    ("sbopt/service/security.py", 'h.rsplit(":", 1)[0] if h.count(":") == 1', 'split(":",',
+     "with one colon every split is the same"),
+    ("sbopt/service/security.py", 'h.rsplit(":", 1)[0] if h.count(":") == 1', 'rsplit(":", ',
+     "with one colon every split is the same"),
+    ("sbopt/service/security.py", "self._ids.pop(sid or \"\", None)", "self._ids.pop(sid or",
+     "ending a session that does not exist does nothing either way"),
+    ("sbopt/service/security.py", 'Path(f.filename or "").name if f.filename else ""',
+     'Path(f.filename or ', "without a file name both branches give the empty name"),
+    ("sbopt/service/security.py", "bind.strip(\"[]\").lower()", "bind.strip(\"XX[]XX\")",
+     "a bind address holds no X"),
 ]
 """Survivors judged equivalent, each with the reason (the README lists them)."""
 

@@ -478,3 +478,15 @@ def test_the_security_helpers_one_by_one():
     assert asyncio.run(read_uploads([Upload(None, "y")])) == {"": "y"}
     with pytest.raises(ValueError, match=r"^two files named 'a.toml': give each file once$"):
         asyncio.run(read_uploads([Upload("a.toml", "1"), Upload("x/a.toml", "2")]))
+
+
+def test_security_defaults_and_a_request_without_a_host():
+    """Sessions last 8 h and sign-in failures count per minute, as the README says; a request
+    with no Host header is another origin to any page that names one."""
+    from sbopt.service.security import SessionStore, SignInLimiter, same_origin
+
+    assert SessionStore().seconds == 8 * 3600.0
+    limiter = SignInLimiter()
+    assert (limiter.attempts, limiter.window_s) == (5, 60.0)
+    assert same_origin({}, "http")
+    assert not same_origin({"origin": "http://sbopt.example"}, "http")

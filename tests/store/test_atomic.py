@@ -77,3 +77,12 @@ def test_nested_folders_utf8_name_collisions_and_stale_temporaries(tmp_path, mon
     assert sorted(x.name for x in tmp_path.iterdir()) == [".hidden", "a", "d.txt", "keep.tmp"]
     assert remove_stale_temporaries(tmp_path) == 0
     assert atomic._fsync_dir(tmp_path / "missing") is None  # nothing to sync: no error
+
+
+def test_with_no_umask_the_file_is_read_write_for_all_and_never_executable(tmp_path):
+    old = os.umask(0)
+    try:
+        p = write_bytes_atomic(tmp_path / "f.csv", b"x")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o666
