@@ -260,3 +260,47 @@ def test_every_bad_sweep_message_in_full(tmp_path, text, field, message):
         load_sweep(p)
     assert err.value.field == field
     assert str(err.value).endswith(f"{field}: {message}")
+
+
+def test_a_grid_times_cases_times_spans_and_what_each_case_carries(tmp_path):
+    """Every combination once, in order (spans, then [[cases]], then the grid), with its
+    overrides applied on a deep copy of the base; one tension form replaces the others; the
+    offset is remembered as given or not; the sweep's name defaults to the file's stem; the
+    ids are stable and the digest follows the inputs."""
+    sw = line(tmp_path, "span_id,length_m,tension_n\nA,300,25000\nB,320,26000\n",
+              '[grid]\n"span.catenary_parameter" = [1500.0, 1600.0]\n'
+              '[[cases]]\n"solver.seed" = 1\n[[cases]]\n"solver.seed" = 2\n')
+    spec = load_sweep(sw)
+    assert spec.name == "line" and len(spec.cases) == 2 * 2 * 2
+    assert spec.clamp_mouth_offset_m == 0.0 and spec.clamp_mouth_offset_given is False
+    got = [(c["line"]["span_id"], c["overrides"]["solver.seed"],
+            c["overrides"]["span.catenary_parameter"]) for c in spec.cases]
+    assert got == [(s, seed, hw) for s in "AB" for seed in (1, 2) for hw in (1500.0, 1600.0)]
+    assert [c["index"] for c in spec.cases] == list(range(8))
+    first = spec.cases[0]
+    assert first["problem"]["span"]["catenary_parameter"] == 1500.0
+    assert "tension" not in first["problem"]["span"]  # the grid's form replaced the row's
+    assert first["problem"]["span"]["length"] == 300.0
+    assert first["problem"]["solver"]["seed"] == 1
+    assert first["id"].startswith("case-0000-") and len(first["id"]) == len("case-0000-") + 8
+    again = load_sweep(sw)
+    assert [c["id"] for c in again.cases] == [c["id"] for c in spec.cases]
+    assert again.digest == spec.digest
+    sw.write_text(sw.read_text().replace("1600.0", "1650.0"))
+    assert load_sweep(sw).digest != spec.digest
+    sw.write_text(sw.read_text() + '\nname = "my line"\n')
+    with pytest.raises(SpanFileError):  # a key after a table belongs to the table
+        load_sweep(sw)
+    sw.write_text('name = "my line"\n' + sw.read_text().replace('\nname = "my line"\n', ""))
+    assert load_sweep(sw).name == "my line"
+    given = line(tmp_path, "span_id,length_m,tension_n\nA,300,25000\n",
+                 "[schedule]\nclamp_mouth_offset = 0.0")
+    assert load_sweep(given).clamp_mouth_offset_given is True
+
+
+def test_a_grid_key_into_a_value_that_is_not_a_table(tmp_path):
+    sw = line(tmp_path, "span_id,length_m,tension_n\nA,300,25000\n",
+              '[grid]\n"span.length.x" = [1.0]\n')
+    with pytest.raises(SpanFileError) as err:
+        load_sweep(sw)
+    assert str(err.value).endswith("grid.span.length.x: 'span.length.x': length is not a table")
