@@ -304,3 +304,39 @@ def test_a_grid_key_into_a_value_that_is_not_a_table(tmp_path):
     with pytest.raises(SpanFileError) as err:
         load_sweep(sw)
     assert str(err.value).endswith("grid.span.length.x: 'span.length.x': length is not a table")
+
+
+def test_the_ruling_span_given_each_or_derived(tmp_path):
+    """[line] ruling_span = 420 puts 420 m on every temperature row; "each" leaves each span
+    its own (the change of state on its own length); out of 1-5000 m it is refused; rows with
+    another tension form get none; negative and sub-degree temperatures are temperatures."""
+    rows = "span_id,length_m,temperature_c,tension_n\nA,300,-5,\nB,50,0.5,\nC,400,,25000\n"
+    ref = "[line.reference]\ntemperature = 15.0\ncatenary_parameter = 1700.0\n"
+
+    def sweep(extra):
+        sw = line(tmp_path, rows)
+        sw.write_text(sw.read_text().replace('spans = "spans.csv"\n',
+                                             f'spans = "spans.csv"\n{extra}') + ref)
+        return sw
+
+    spec = load_sweep(sweep("ruling_span = 420.0\n"))
+    spans = [c["problem"]["span"] for c in spec.cases]
+    assert [s.get("ruling_span") for s in spans] == [420.0, 420.0, None]
+    assert [s.get("temperature") for s in spans] == [-5.0, 0.5, None]
+    assert spans[1]["length"] == 50.0 and spans[2]["tension"] == 25000.0
+    assert spans[0]["reference"] == {"temperature": 15.0, "catenary_parameter": 1700.0}
+    each = [c["problem"]["span"].get("ruling_span") for c in load_sweep(sweep(
+        'ruling_span = "each"\n')).cases]
+    assert each == [None, None, None]
+    derived = [c["problem"]["span"].get("ruling_span") for c in load_sweep(sweep("")).cases]
+    lengths = [300.0, 50.0, 400.0]
+    want = round(math.sqrt(sum(x**3 for x in lengths) / sum(lengths)), 3)
+    assert derived == [want, want, None]
+    for bad in ("0.5", "6000.0"):
+        with pytest.raises(SpanFileError) as err:
+            load_sweep(sweep(f"ruling_span = {bad}\n"))
+        assert err.value.field == "line.ruling_span"
+        assert "a span length (a ruling span is one)" in str(err.value)
+    with pytest.raises(SpanFileError) as err:
+        load_sweep(sweep("ruling = 400.0\n"))
+    assert "line.ruling" in str(err.value)
