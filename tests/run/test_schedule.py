@@ -326,3 +326,46 @@ def test_the_xlsx_cells_by_hand(tmp_path):
     assert ws.freeze_panes == "A5"
     write_schedule_xlsx(tmp_path / "empty.xlsx", table.iloc[:0], {})
     assert load_workbook(tmp_path / "empty.xlsx").active.freeze_panes is None
+
+
+def test_schedule_verdict_columns_and_a_common_layout_by_hand():
+    """An EBM case's verdict fills the life, bare-span and limit-source columns (lives to three
+    significant figures, the short limit source); a span of a line group with a common layout
+    is scheduled with the group's layout, its strain and life, and the cost in margin."""
+    from sbopt.run.schedule import schedule_table
+
+    verdict = {"bare_span": {"max_clamp_strain_microstrain": 401.26,
+                             "fatigue_life_years": 0.012345},
+               "fatigue_life_years": 1234.5, "limit_source": "the long words",
+               "limit_source_short": "150 zero-to-peak, outer wire"}
+    rec = _record(0, verdict=verdict)
+    row = schedule_table([rec]).iloc[0]
+    assert (row["fatigue_life_years"], row["bare_span_strain_microstrain"],
+            row["bare_span_fatigue_life_years"], row["limit_source"]) == (
+        1230.0, 401.3, 0.0123, "150 zero-to-peak, outer wire")
+    no_short = dict(verdict)
+    del no_short["limit_source_short"]
+    assert schedule_table([_record(0, verdict=no_short)]).iloc[0]["limit_source"] == \
+        "the long words"
+    common = {"positions_m": [2.0, 348.0], "distances_from_end_m": [2.0, 2.0],
+              "ends": ["x0", "xL"], "orientations": ["heavy-to-mid", "heavy-to-mid"]}
+    line = {"groups": [{"spans": ["S0"], "conductor": "Drake", "h_over_w_band_m": [1700, 1800],
+                        "common": {"design": common, "per_span": {"S0": {
+                            "own_margin": 0.30, "margin": 0.25, "fatigue_life_years": 999.0,
+                            "values": {"max_clamp_strain_microstrain": 112.5}}}}},
+                       {"spans": ["S9"], "conductor": "Drake", "h_over_w_band_m": [1, 2]}]}
+    t = schedule_table([rec], line=line)
+    assert list(t["distance_from_clamp_m"]) == [2.0, 2.0]
+    assert list(t["dampers_per_end"]) == [1, 1]
+    assert list(t["worst_clamp_strain_microstrain"]) == [112.5, 112.5]
+    assert list(t["fatigue_life_years"]) == [999.0, 999.0]
+    assert t.iloc[0]["note"] == ("the common layout of Drake at H/w 1700-1800 m (margin 25.0 %, "
+                                 "5.0 % below the span's own)")
+    above = {**line["groups"][0]["common"]["per_span"]["S0"], "own_margin": 0.2}
+    line["groups"][0]["common"]["per_span"]["S0"] = above
+    assert schedule_table([rec], line=line).iloc[0]["note"] == (
+        "the common layout of Drake at H/w 1700-1800 m (margin 25.0 %, 5.0 % above the span's "
+        "own)")
+    line["groups"][0]["common"]["per_span"]["S0"] = {**above, "own_margin": None}
+    assert schedule_table([rec], line=line).iloc[0]["note"] == \
+        "the common layout of Drake at H/w 1700-1800 m"
