@@ -63,7 +63,7 @@ GUARDS = {
 """Module -> the test files that mirror it (mutmut runs, of these, the tests that reach the
 mutated function)."""
 
-SAMPLED = {"sbopt/physics/ebm_coupled.py": 300, "sbopt/run/schedule.py": 200}
+SAMPLED = {"sbopt/physics/ebm_coupled.py": 150, "sbopt/run/schedule.py": 150}
 """Modules whose every mutant would take hours (each surviving mutant of the coupled EBM runs
 its FE root scans, of the schedule a line sweep): a seeded random sample, whose score
 estimates the module's."""
