@@ -271,3 +271,77 @@ def test_two_way_with_dashpots_against_a_hand_balance_over_the_segments():
             math.sqrt(m / cond.min_bending_stiffness_n_m2), rel=1e-5)
         assert two.damper_clamp_strain[i] == pytest.approx(
             [0.5 * d * alpha**2 * y0 * abs(math.sin(alpha * x)) for x in (s1, s2)], rel=1e-5)
+
+
+def test_coupled_on_a_clamped_bare_span_and_every_field_it_returns():
+    """On a bare span with clamped ends (the coupled EBM then needs one free node of its own)
+    the coupled balance at the exact modes is the two-way one (within 0.3 %: the two forms
+    take the clamped end's boundary layer into the loop envelope differently); with dashpots
+    every field is
+    filled: the names, the frequencies asked for, the f y_max strain by hand, the damper-clamp
+    strains per damper and the range flags per frequency."""
+    import math
+
+    from sbopt.physics.dampers import LumpedDamper
+    from sbopt.physics.ebm import ebm_coupled
+    from tests.conftest import DRAKE_STRANDED
+
+    law = self_damping_law("noiseux-1991", DRAKE_STRANDED)
+    clamped = Span(DRAKE_STRANDED, 60.0, 27840.0,
+                   support_rotational_stiffness_n_m_per_rad=np.inf)
+    two = ebm_two_way(clamped, CURVES["cigre"], law, 7.0, 40.0)
+    cpl = ebm_coupled(clamped, two.frequency_hz, CURVES["cigre"], law)
+    np.testing.assert_allclose(cpl.amplitude_m, two.amplitude_m, rtol=3e-3)
+    np.testing.assert_allclose(cpl.clamp_strain, two.clamp_strain, rtol=3e-3)
+    span = Span(DRAKE_STRANDED, 120.0, 27840.0, (LumpedDamper(1.3, 0.0, 1e12, 0.0, 30.0),
+                                                 LumpedDamper(118.0, 0.0, 1e12, 0.0, 30.0)))
+    f = np.array([12.0, 24.0, 36.0])
+    r = ebm_coupled(span, f, CURVES["rawlins-1983"], law)
+    assert (r.coupling, r.curve, r.law, r.strain_method) == ("coupled", "rawlins-1983",
+                                                             "noiseux-1991", "outer-wire")
+    np.testing.assert_array_equal(r.frequency_hz, f)
+    c = DRAKE_STRANDED
+    np.testing.assert_allclose(r.fymax_strain, math.pi * c.outer_wire_diameter_m * f
+                               * r.amplitude_m * math.sqrt(c.mass_per_length_kg_m
+                                                           / c.min_bending_stiffness_n_m2),
+                               rtol=1e-12)
+    assert r.damper_clamp_strain.shape == (3, 2) and np.all(r.damper_clamp_strain > 0)
+    assert r.damper_power_w.shape == (3, 2) and np.all(r.damper_power_w > 0)
+    assert r.at_curve_limit.shape == (3,) and r.below_curve_data.shape == (3,)
+    assert r.at_curve_limit.dtype == bool and r.below_curve_data.dtype == bool
+    np.testing.assert_allclose(r.wind_power_w, r.self_damping_w + r.damper_power_w.sum(axis=1),
+                               rtol=1e-6)
+
+
+def test_the_tabulated_balance_starts_from_a_log_interpolation_and_polishes_to_the_root():
+    """g(y) = (wind - self) / y^2 tabulated on a log grid: without polishing the amplitude is
+    the log-linear interpolation of g = c_d between the two grid points that bracket the
+    largest crossing (written out here); with it, the root of the exact balance (brentq), for
+    several damper coefficients and frequencies at once."""
+    from scipy.optimize import brentq
+
+    from sbopt.physics.ebm import balance_from_table
+
+    def wind(y, f):
+        return 3.0 * y**1.5 * f
+
+    def self_loss(y, f):
+        return 50.0 * y**2.5 * f**2
+
+    f = np.array([1.0, 2.0])
+    cd = np.array([[0.5, 1.0], [2.0, 4.0]])
+    y_max, n = 1.0, 50
+    grid = y_max * np.geomspace(1e-6, 1.0, n)
+    raw = balance_from_table(wind, self_loss, cd, f, y_max, n_grid=n, polish=0)
+    polished = balance_from_table(wind, self_loss, cd, f, y_max, n_grid=n)
+    for b in range(2):
+        for j, fj in enumerate(f):
+            g = (wind(grid, fj) - self_loss(grid, fj)) / grid**2
+            i = max(k for k in range(n - 1) if g[k] > cd[b, j] >= g[k + 1])
+            t = (g[i] - cd[b, j]) / (g[i] - g[i + 1])
+            x = np.exp(np.log(grid[i]) + t * (np.log(grid[i + 1]) - np.log(grid[i])))
+            assert raw[b, j] == pytest.approx(x, rel=1e-12)
+            root = brentq(lambda y: wind(y, fj) - self_loss(y, fj) - cd[b, j] * y * y,
+                          grid[i], grid[i + 1], xtol=1e-15)
+            assert polished[b, j] == pytest.approx(root, rel=1e-9)
+            assert abs(raw[b, j] / root - 1) > 1e-6  # polishing did something
