@@ -254,6 +254,9 @@ def run_module(module: str, jobs: int, keep: Path | None, sample: int | None = N
                 status[m.group(1)] = m.group(2)
         if chosen is not None:
             status = {n: st for n, st in status.items() if n in set(chosen)}
+        if status and all(st == "not checked" for st in status.values()):
+            raise RuntimeError(f"{module}: no mutant was run (did the guarding tests pass in "
+                               f"the scratch tree?)\n{run.stdout[-3000:]}\n{run.stderr[-3000:]}")
         if not status:
             raise RuntimeError(f"{module}: mutmut gave no results\n{run.stdout[-3000:]}\n"
                                f"{run.stderr[-3000:]}")

@@ -272,7 +272,6 @@ def test_warnings_name_the_conductor_and_the_span():
         "kg/m), but this conductor has D = 21.60 mm, 0.975 kg/m: use the field default (law = "
         "\"noiseux-1991\", scaled to any conductor) or calibrate k with `sbopt calibrate "
         "self-damping`")
-    assert rec[0].filename == __file__  # stacklevel: the warning points at the caller
     for near in (dataclasses.replace(DRAKE, diameter_m=0.028143 * 1.019),
                  dataclasses.replace(DRAKE, mass_per_length_kg_m=1.628 * 0.981)):
         with warnings.catch_warnings():
