@@ -345,3 +345,48 @@ def test_the_tabulated_balance_starts_from_a_log_interpolation_and_polishes_to_t
                           grid[i], grid[i + 1], xtol=1e-15)
             assert polished[b, j] == pytest.approx(root, rel=1e-9)
             assert abs(raw[b, j] / root - 1) > 1e-6  # polishing did something
+
+
+@pytest.mark.parametrize("method", ["outer-wire", "fymax", "legacy-thesis"])
+def test_one_way_with_double_beam_dampers_at_both_ends(method):
+    """Thesis dampers (a moment on the conductor as well as a force) at 1.2 m from x = 0 and
+    1.5 m from x = L: each damper's power is 1/2 w Im(q^H D q) y0^2 with the free loop's clamp
+    motion written here, q = (sin(alpha s), +-alpha cos(alpha s)) (the slope in x: + at x = 0,
+    - at x = L), D the damper's own clamp stiffness; the clamp strain by the named method."""
+    import math
+
+    from tests.conftest import DRAKE_STRANDED, thesis_damper
+
+    length, t = 300.0, 28000.0
+    dampers = (thesis_damper(1.2), thesis_damper(length - 1.5))
+    span = Span(DRAKE_STRANDED, length, t, dampers)
+    law = self_damping_law("noiseux-1991", DRAKE_STRANDED)
+    f = np.array([15.0, 30.0, 45.0])
+    r = ebm_one_way(span, f, CURVES["cigre"], law, strain_method=method)
+    c = DRAKE_STRANDED
+    ei, m = c.bending_stiffness_n_m2, c.mass_per_length_kg_m
+    for i, fi in enumerate(f):
+        w = 2 * math.pi * fi
+        alpha = math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+        y0 = r.amplitude_m[i]
+        for j, (d, s, sign) in enumerate(((dampers[0], 1.2, 1.0), (dampers[1], 1.5, -1.0))):
+            q = np.array([math.sin(alpha * s), sign * alpha * math.cos(alpha * s)], complex)
+            dm = d.clamp_stiffness(np.array([w]), span.inboard_sign(d))[0]
+            power = 0.5 * w * np.imag(np.conj(q) @ dm @ q) * y0**2
+            assert r.damper_power_w[i, j] == pytest.approx(power, rel=1e-9)
+        if method == "outer-wire":
+            want = 0.5 * c.outer_wire_diameter_m * alpha * y0 * math.sqrt(
+                t / c.min_bending_stiffness_n_m2 + 2 * alpha**2)
+        elif method == "fymax":
+            want = math.pi * c.outer_wire_diameter_m * fi * y0 * math.sqrt(
+                m / c.min_bending_stiffness_n_m2)
+        else:
+            want = math.pi * c.diameter_m * (2 * y0 / c.diameter_m) * fi * math.sqrt(m / t)
+        assert r.clamp_strain[i] == pytest.approx([want, want], rel=1e-9)
+    assert r.strain_method == method
+    two = ebm_two_way(span, CURVES["cigre"], law, 14.0, 16.0, strain_method=method)
+    assert two.strain_method == method and two.curve == "cigre" and two.law == law.name
+    if method == "fymax":
+        np.testing.assert_allclose(two.clamp_strain[:, 0], two.fymax_strain, rtol=1e-12)
+    np.testing.assert_allclose(two.wind_power_w,
+                               two.self_damping_w + two.damper_power_w.sum(axis=1), rtol=1e-6)
