@@ -165,6 +165,13 @@ def accepted_reason(module: str, diff: str) -> str | None:
     for mod, old, new, why in ACCEPTED:
         if mod == module and any(old in l for l in minus) and any(new in l for l in plus):
             return why
+    fingerprints = ('hashlib.sha256(json.dumps({"sweep"', '"line": [c.get("line") for c in cases]',
+                    'key = json.dumps({"span_id"')
+    if (module == "sbopt/io/sweep_file.py" and len(minus) == len(plus) == 1
+            and any(f in minus[0] for f in fingerprints)
+            and plus[0].replace("XX", "").lower() == minus[0].lower() and plus[0] != minus[0]):
+        return ("the name of a key inside a fingerprint (the sweep's digest, a case id's hash): "
+                "any fixed name fingerprints the same inputs")
     if minus and len(minus) == len(plus) and all(
             ("asarray(" in a or "array(" in a) and _COERCION.sub("", a) == _COERCION.sub("", b)
             for a, b in zip(minus, plus)):
