@@ -302,8 +302,10 @@ def report(record: dict, goal: float, survivors: bool = True) -> int:
     """Print the table (and the survivors) of a run record; 0 when the score meets goal. The
     equivalent survivors are judged again by today's rules (ACCEPTED, the coercion rule)."""
     results = record["modules"]
-    print(f"# mutmut {record.get('mutmut', '?')} at {record.get('commit', '?')[:10]} "
-          f"({record.get('date', '?')}), {record.get('jobs', '?')} mutants at once")
+    at = f" at {record['commit'][:10]}" if record.get("commit") else ""
+    note = f"; {record['note']}" if record.get("note") else ""
+    print(f"# mutmut {record.get('mutmut', '?')}{at} ({record.get('date', '?')}"
+          f"{note}), {record.get('jobs', '?')} mutants at once")
     print(f"{'module':30s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'equivalent':>10s}"
           f" {'no tests':>8s} {'score':>6s}")
     total_killed = total_judged = 0
