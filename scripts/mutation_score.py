@@ -393,7 +393,7 @@ def main(argv=None) -> int:
             tmp = args.json.with_suffix(".tmp")
             tmp.write_text(json.dumps(record, indent=1))
             os.replace(tmp, args.json)
-    return report(record, args.goal)
+    return report(record, args.goal, not args.no_survivors)
 
 
 if __name__ == "__main__":
