@@ -247,10 +247,8 @@ def _field_xi_array(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, deriv
     return out
 
 
-_CERTIFY_RTOL = 1e-10
-_NEWTON_STEPS = 6  # from a sampled local maximum (within 1/8 loop of its peak)
-_STARTS = 6  # sampled local maxima refined per region
-_BL_POINTS = 16  # samples across a boundary layer (4 / beta) at each end
+from sbopt.physics.search_settings import (  # noqa: E402 (shared with the kernels)
+    _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS)
 _CHUNK_POINTS = 2_000_000  # samples evaluated at once
 
 

@@ -530,7 +530,7 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     damper_blocks' third axis of each damper's block (default damper j's is block j), so a
     batch shares a few dampers' blocks ``(B or 1, F, V, 2, 2)`` without gathering them.
     """
-    from sbopt.physics.beam import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
+    from sbopt.physics.search_settings import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
 
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape
@@ -1275,7 +1275,7 @@ def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,
     log_zeta0 ``(B or 1, P)``; damper_blocks ``(B or 1, P, nd or V, 2, 2)`` (damper_variant
     as :func:`grid_pass`). Returns the arrays of :func:`fixed_point_pass` (famp the exact
     amplitude) and ``exact_solves`` per point."""
-    from sbopt.physics.beam import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
+    from sbopt.physics.search_settings import _BL_POINTS, _CERTIFY_RTOL, _NEWTON_STEPS, _STARTS
 
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     b, n_seg = lengths.shape

@@ -13,6 +13,30 @@ from tests.conftest import DRAKE, PROBLEMS
 TEST_SPAN = load_span(PROBLEMS / "thesis-test-span-27840N.toml")
 
 
+def _beam_wavenumber(w, t, ei, m):
+    """The tensioned beam's travelling wavenumber (1/m) at w rad/s, written out:
+    alpha^2 = (-T + sqrt(T^2 + 4 EI m w^2)) / 2EI."""
+    import math
+
+    return math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+
+
+def _outer_wire_strain(cond, t, alpha, y0):
+    """(d_a/2) alpha y0 sqrt(T/EI_min + 2 alpha^2): the free loop's outer-wire clamp strain."""
+    import math
+
+    return 0.5 * cond.outer_wire_diameter_m * alpha * y0 * math.sqrt(
+        t / cond.min_bending_stiffness_n_m2 + 2 * alpha**2)
+
+
+def _fymax_strain(cond, f, y0):
+    """pi d_a f y0 sqrt(m / EI_min): EPRI's f y_max strain."""
+    import math
+
+    return math.pi * cond.outer_wire_diameter_m * f * y0 * math.sqrt(
+        cond.mass_per_length_kg_m / cond.min_bending_stiffness_n_m2)
+
+
 @pytest.mark.parametrize("span_file", ["thesis-test-span-27840N.toml",
                                        "thesis-366m-two-dampers.toml"])
 @pytest.mark.parametrize("cname", list(CURVES))
@@ -148,7 +172,7 @@ def test_one_way_with_dashpots_at_both_ends_against_a_hand_balance():
     np.testing.assert_array_equal(r.frequency_hz, f)
     for i, fi in enumerate(f):
         w = 2 * math.pi * fi
-        alpha = math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+        alpha = _beam_wavenumber(w, t, ei, m)
         damper = 0.5 * c_ns * w * w * math.sin(alpha * s) ** 2  # per y^2, one damper
 
         def net(y):
@@ -162,12 +186,10 @@ def test_one_way_with_dashpots_at_both_ends_against_a_hand_balance():
             length * float(law.power_per_length_w_m(y0, fi, t)), rel=1e-5)
         assert r.wind_power_w[i] == pytest.approx(float(curve.power_w(y0, fi, d, length)),
                                                   rel=1e-5)
-        wire = 0.5 * cond.outer_wire_diameter_m * alpha * y0 * math.sqrt(
-            t / cond.min_bending_stiffness_n_m2 + 2 * alpha**2)
+        wire = _outer_wire_strain(cond, t, alpha, y0)
         assert r.clamp_strain[i] == pytest.approx([wire, wire], rel=1e-5)
         assert r.fymax_strain[i] == pytest.approx(
-            math.pi * cond.outer_wire_diameter_m * fi * y0 *
-            math.sqrt(m / cond.min_bending_stiffness_n_m2), rel=1e-5)
+            _fymax_strain(cond, fi, y0), rel=1e-5)
         assert r.damper_clamp_strain[i] == pytest.approx(
             [0.5 * d * alpha**2 * y0 * abs(math.sin(alpha * s))] * 2, rel=1e-5)
     assert not r.at_curve_limit.any() and not r.below_curve_data.any()
@@ -244,7 +266,7 @@ def test_two_way_with_dashpots_against_a_hand_balance_over_the_segments():
     np.testing.assert_allclose(two.frequency_hz, want_f, rtol=1e-9)
     for i, fi in enumerate(two.frequency_hz):
         w = 2 * math.pi * fi
-        alpha = math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+        alpha = _beam_wavenumber(w, t, ei, m)
         def loop(x):  # largest |sin| on [0, x]
             return 1.0 if alpha * x >= math.pi / 2 else math.sin(alpha * x)
 
@@ -263,12 +285,10 @@ def test_two_way_with_dashpots_against_a_hand_balance_over_the_segments():
             [0.5 * c_ns * w * w * (y0 * math.sin(alpha * x)) ** 2 for x in (s1, s2)], rel=1e-5)
         assert two.self_damping_w[i] == pytest.approx(
             sum(ls * float(law.power_per_length_w_m(y0 * r, fi, t)) for ls, r in segs), rel=1e-5)
-        wire = 0.5 * cond.outer_wire_diameter_m * alpha * y0 * math.sqrt(
-            t / cond.min_bending_stiffness_n_m2 + 2 * alpha**2)
+        wire = _outer_wire_strain(cond, t, alpha, y0)
         assert two.clamp_strain[i] == pytest.approx([wire, wire], rel=1e-5)
         assert two.fymax_strain[i] == pytest.approx(
-            math.pi * cond.outer_wire_diameter_m * fi * y0 *
-            math.sqrt(m / cond.min_bending_stiffness_n_m2), rel=1e-5)
+            _fymax_strain(cond, fi, y0), rel=1e-5)
         assert two.damper_clamp_strain[i] == pytest.approx(
             [0.5 * d * alpha**2 * y0 * abs(math.sin(alpha * x)) for x in (s1, s2)], rel=1e-5)
 
@@ -367,7 +387,7 @@ def test_one_way_with_double_beam_dampers_at_both_ends(method):
     ei, m = c.bending_stiffness_n_m2, c.mass_per_length_kg_m
     for i, fi in enumerate(f):
         w = 2 * math.pi * fi
-        alpha = math.sqrt((-t + math.sqrt(t * t + 4 * ei * m * w * w)) / (2 * ei))
+        alpha = _beam_wavenumber(w, t, ei, m)
         y0 = r.amplitude_m[i]
         for j, (d, s, sign) in enumerate(((dampers[0], 1.2, 1.0), (dampers[1], 1.5, -1.0))):
             q = np.array([math.sin(alpha * s), sign * alpha * math.cos(alpha * s)], complex)
@@ -375,11 +395,9 @@ def test_one_way_with_double_beam_dampers_at_both_ends(method):
             power = 0.5 * w * np.imag(np.conj(q) @ dm @ q) * y0**2
             assert r.damper_power_w[i, j] == pytest.approx(power, rel=1e-9)
         if method == "outer-wire":
-            want = 0.5 * c.outer_wire_diameter_m * alpha * y0 * math.sqrt(
-                t / c.min_bending_stiffness_n_m2 + 2 * alpha**2)
+            want = _outer_wire_strain(c, t, alpha, y0)
         elif method == "fymax":
-            want = math.pi * c.outer_wire_diameter_m * fi * y0 * math.sqrt(
-                m / c.min_bending_stiffness_n_m2)
+            want = _fymax_strain(c, fi, y0)
         else:
             want = math.pi * c.diameter_m * (2 * y0 / c.diameter_m) * fi * math.sqrt(m / t)
         assert r.clamp_strain[i] == pytest.approx([want, want], rel=1e-9)
