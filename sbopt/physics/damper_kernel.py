@@ -21,7 +21,7 @@ from sbopt.physics.kernel_math import _FAST, _NUMPY, csqrt, recip
 
 __all__ = ["clamp_stiffness_pass"]
 
-_INLINED_SOURCES = {"kernel_math.py": "e300eb9f6dcb9914", "chain_kernel.py": "1c93e1c8e8ef26d4"}
+_INLINED_SOURCES = {"kernel_math.py": "e300eb9f6dcb9914", "chain_kernel.py": "ea091249e9ae5fb6"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/test_kernel_math.py fails until
