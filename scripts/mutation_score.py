@@ -56,7 +56,7 @@ GUARDS = {
     "sbopt/problems/verdict.py": ["tests/problems/test_verdict.py"],
     "sbopt/solvers/decision.py": ["tests/solvers/test_decision.py"],
     "sbopt/run/schedule.py": ["tests/run/test_schedule.py"],
-    "sbopt/io/sweep_file.py": ["tests/io/test_line_file.py"],
+    "sbopt/io/sweep_file.py": ["tests/io/test_line_file.py", "tests/io/test_sweep_file.py"],
     "sbopt/store/atomic.py": ["tests/store/test_atomic.py"],
     "sbopt/service/security.py": ["tests/service/test_security.py"],
 }
@@ -152,8 +152,89 @@ ACCEPTED = [
      'Path(f.filename or ', "without a file name both branches give the empty name"),
     ("sbopt/service/security.py", "bind.strip(\"[]\").lower()", "bind.strip(\"XX[]XX\")",
      "a bind address holds no X"),
+    ("sbopt/io/sweep_file.py", "pf = parse_problem(problem, where, base_path.parent)",
+     "parse_problem(problem, where, ", "every file the base names is read in before "
+     "(inline_inputs): the folder parse_problem is given is never read"),
+    ("sbopt/solvers/decision.py", "np.argmin(np.linalg.norm(f[idx], axis=1))", "np.argmin(",
+     "which of several knees is nearest the ideal point: pymoo gives one knee on such "
+     "fronts (none of 3000 random 2-objective fronts gave two), so no test can reach it"),
+    ("sbopt/solvers/decision.py", "np.where(span > 0, span, 1.0)", "np.where(span > 0, span, 2.0)",
+     "a constant objective normalises to 0 whatever it is divided by"),
+    ("sbopt/solvers/decision.py", 'notes[0][0].upper()', 'notes[0][0].lower()',
+     "the tie note begins with a digit (the number of tied designs)"),
+    ("sbopt/solvers/decision.py", 'raise ValueError(f"decision rule {rule!r}: one of',
+     "raise ValueError(", "_pick's own refusal of an unknown rule: recommend refuses it "
+     "first (its message is tested), _pick's catches a slip in a literal rule name"),
+    ("sbopt/run/schedule.py", 'hasattr(v, "item")', 'hasattr(v, "ITEM")',
+     "openpyxl writes numpy scalars as their values"),
+    ("sbopt/run/schedule.py", '"dampers_per_end": None, "meets_limits": False,',
+     '"DAMPERS_PER_END": None', "a key the table's fixed columns leave out: None and a "
+     "missing value are one empty cell"),
+    ("sbopt/run/schedule.py", '"dampers_per_end": None, "meets_limits": False,',
+     'dampers_per_endXX": None', "a key the table's fixed columns leave out: None and a "
+     "missing value are one empty cell"),
+    ("sbopt/run/schedule.py", 'rows.append({"span_id": sid, "end": ends[end], "damper": None,',
+     '"XXdamperXX": None', "a key the table's fixed columns leave out: None and a "
+     "missing value are one empty cell"),
+    ("sbopt/run/schedule.py", 'rows.append({"span_id": sid, "end": ends[end], "damper": None,',
+     '"DAMPER": None', "a key the table's fixed columns leave out: None and a "
+     "missing value are one empty cell"),
+    ("sbopt/physics/ebm.py", 'np.einsum("ni,nij,nj->n"', 'np.einsum("NI,NIJ,NJ->N"',
+     "einsum subscripts in capitals: the same contraction"),
+    ("sbopt/physics/ebm.py", "reshape(1, -1)", "reshape(1, -2)",
+     "numpy reads a negative size as 'the rest'"),
+    ("sbopt/physics/span.py", "reshape(1, -1)", "reshape(1, -2)",
+     "numpy reads a negative size as 'the rest'"),
+    ("sbopt/physics/ebm_coupled.py", "reshape(b_count, 1, -1)", "reshape(b_count, 1, -2)",
+     "numpy reads a negative size as 'the rest'"),
+    ("sbopt/physics/ebm.py", "np.array([1.0, -1.0])", "/ np.array([1.0, -1.0])",
+     "dividing by +-1 is multiplying by it"),
+    ("sbopt/physics/ebm.py", "y0[:, None] * np.ones((1, 2))", "y0[:, None] / np.ones((1, 2))",
+     "dividing by ones is multiplying by them"),
+    ("sbopt/physics/span.py", "k.shape[-2:]", "k.shape[+2:]",
+     "the stiffness stack has 4 axes: its last two are axes 2 and 3"),
+    ("sbopt/physics/ebm_coupled.py", "axis=-1)", "axis=+1)",
+     "on these 2-D arrays axis +1 is axis -1"),
+    ("sbopt/physics/ebm.py", "axis=-1),", "axis=+1),",
+     "on these 2-D arrays axis +1 is axis -1"),
 ]
 """Survivors judged equivalent, each with the reason (the README lists them)."""
+
+KNOWN = [
+    # (module, text of the original line, text of the mutated line, why it is accepted)
+    ("sbopt/physics/ebm.py", "cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)", ">= 0",
+     "a grid point exactly on the balance (h = 0 W): probability zero for computed powers"),
+    ("sbopt/physics/ebm.py", "top = h[:, -1] > 0", "top = h[:, -1] >= 0",
+     "the wind exactly equal to the losses at the curve's end: probability zero"),
+    ("sbopt/physics/ebm.py", "above = g[None, :, :] > cd[..., None]", ">= cd",
+     "a tabulated balance exactly equal to a damper coefficient: probability zero"),
+    ("sbopt/physics/ebm.py", "at_curve_limit=a >= hi * diameter_m", "at_curve_limit=a > hi",
+     "an amplitude exactly at the curve's limit (1e-9 below counts as at it): the saturated "
+     "rows return it exactly and the test checks them; a tie elsewhere has probability zero"),
+    ("sbopt/physics/self_damping.py", "if abs(d - 1.0) > 0.02 or abs(m - 1.0) > 0.02:", ">= 0.02",
+     "a conductor exactly 2 % off Drake in diameter or mass: not representable in floats "
+     "from its catalogue values"),
+    ("sbopt/physics/self_damping.py", "lo <= zeta <= hi", "lo < zeta",
+     "a damping ratio exactly at the end of the plausible range (the test checks 1e-12 "
+     "inside): probability zero"),
+    ("sbopt/physics/self_damping.py", "lo <= zeta <= hi", "zeta < hi",
+     "a damping ratio exactly at the end of the plausible range (the test checks 1e-12 "
+     "inside): probability zero"),
+    ("sbopt/physics/self_damping.py", "if lo <= alt <= hi:", "if lo < alt",
+     "a hint's damping ratio exactly at the end of the plausible range: probability zero"),
+    ("sbopt/physics/self_damping.py", "if lo <= alt <= hi:", "alt < hi",
+     "a hint's damping ratio exactly at the end of the plausible range: probability zero"),
+    ("sbopt/problems/verdict.py", "abs(zero_to_peak - 150.0) < 1e-9",
+     "abs(zero_to_peak - 150.0) <= 1e-9", "a limit exactly 1e-9 from 150 microstrain"),
+    ("sbopt/physics/wind_power.py", "np.where(x < px[0]", "np.where(x <= px[0]",
+     "at the curve's first point both branches give its value"),
+    ("sbopt/physics/wind_power.py", "np.where(x > px[-1]", "np.where(x >= px[-1]",
+     "at the curve's last point both branches give its value"),
+]
+"""Survivors that are not equivalent but accepted, each with the reason: they stay in the
+score's denominator and are listed (the README lists the reasons)."""
+
+_FLAG = re.compile(r"\b(required|strict|unit|index)=None\b")
 
 _COERCION = re.compile(r",\s*(dtype=)?(float|None)\s*(?=\))|,\s*(?=\))")
 
@@ -165,6 +246,9 @@ def accepted_reason(module: str, diff: str) -> str | None:
     for mod, old, new, why in ACCEPTED:
         if mod == module and any(old in l for l in minus) and any(new in l for l in plus):
             return why
+    if (len(minus) == len(plus) == 1 and _FLAG.search(plus[0])
+            and _FLAG.sub(lambda m: m.group(1) + "=False", plus[0]) == minus[0]):
+        return "None for False in a flag the callee tests for truth (required, strict, unit, index)"
     fingerprints = ('hashlib.sha256(json.dumps({"sweep"', '"line": [c.get("line") for c in cases]',
                     'key = json.dumps({"span_id"')
     if (module == "sbopt/io/sweep_file.py" and len(minus) == len(plus) == 1
@@ -177,6 +261,16 @@ def accepted_reason(module: str, diff: str) -> str | None:
             for a, b in zip(minus, plus)):
         return ("float coercion dropped: the values the library passes are float arrays, "
                 "or the next arithmetic makes them so")
+    return None
+
+
+def known_reason(module: str, diff: str) -> str | None:
+    """Why a surviving (not equivalent) mutant is accepted, or None (not judged yet)."""
+    minus = [l[1:] for l in diff.splitlines() if l.startswith("-")]
+    plus = [l[1:] for l in diff.splitlines() if l.startswith("+")]
+    for mod, old, new, why in KNOWN:
+        if mod == module and any(old in l for l in minus) and any(new in l for l in plus):
+            return why
     return None
 
 
@@ -331,11 +425,28 @@ def report(record: dict, goal: float, survivors: bool = True) -> int:
         print("# equivalent survivors, left out of the score:")
         for why, n in sorted(reasons.items(), key=lambda kv: -kv[1]):
             print(f"#   {n:3d} x {why}")
+    known: dict[str, int] = {}
+    unjudged = 0
+    for r in results:
+        for name, diff in r["diffs"].items():
+            if name not in r["accepted"] and r["status"].get(name) == "survived":
+                why = known_reason(r["module"], diff)
+                if why:
+                    known[why] = known.get(why, 0) + 1
+                else:
+                    unjudged += 1
+    if known:
+        print("# survivors accepted, not equivalent (counted as survivors in the score):")
+        for why, n in sorted(known.items(), key=lambda kv: -kv[1]):
+            print(f"#   {n:3d} x {why}")
+    print(f"# survivors not yet judged: {unjudged} (listed below, each with its diff)")
     if survivors:
         for r in results:
             for name, diff in r["diffs"].items():
                 if name not in r["accepted"]:
-                    print(f"\nSURVIVED {name}\n{diff}")
+                    why = known_reason(r["module"], diff)
+                    print(f"\nSURVIVED {name}" + (f" (accepted: {why})" if why else "")
+                          + f"\n{diff}")
             for name, st in r["status"].items():
                 if st not in ("killed", "timeout", "segfault", "survived"):
                     print(f"\n{st.upper()} {name}")

@@ -40,6 +40,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import re
 from pathlib import Path
 
@@ -71,8 +72,8 @@ class SweepSpec:
     """A parsed sweep: its cases, raw tables, content hash and the schedule's clamp-mouth
     offset (m)."""
 
-    def __init__(self, name, cases, raw, digest, source, clamp_mouth_offset_m=0.0,
-                 clamp_mouth_offset_given=False):
+    def __init__(self, name, cases, raw, digest, source, clamp_mouth_offset_m,
+                 clamp_mouth_offset_given):
         self.name, self.cases, self.raw, self.digest, self.source = (name, cases, raw, digest,
                                                                      source)
         self.clamp_mouth_offset_m = clamp_mouth_offset_m
@@ -126,7 +127,7 @@ def parse_sweep(data: dict, source: str = "<input>", base_dir=None) -> SweepSpec
     offset = r.number(sched, "clamp_mouth_offset", "schedule.", "m", required=False,
                       default=0.0, strict=False)
     keys = list(grid)
-    n_cases = len(rows) * len(listed) * int(np.prod([len(grid[k]) for k in keys], dtype=float))
+    n_cases = len(rows) * len(listed) * math.prod(len(grid[k]) for k in keys)
     if n_cases > MAX_CASES:
         r.fail("grid", f"{n_cases:.0f} cases ([[cases]] x the grid's combinations) exceed the "
                f"limit of {MAX_CASES} per sweep; split the line into several sweeps")
@@ -144,7 +145,7 @@ def parse_sweep(data: dict, source: str = "<input>", base_dir=None) -> SweepSpec
                 if k != "span.temperature":
                     drop |= {"span.reference", "span.ruling_span"}
                 for other in drop:
-                    problem["span"].pop(other.split(".", 1)[1], None)
+                    problem["span"].pop(other.removeprefix("span."), None)
             _set(problem, k, v, r, f"grid.{k}")
         index = len(cases)
         key = json.dumps(overrides, sort_keys=True, default=str)
@@ -155,7 +156,7 @@ def parse_sweep(data: dict, source: str = "<input>", base_dir=None) -> SweepSpec
         where = (f"{row['where']} [{cid}]" if row else f"{source} [{cid}: {key}]")
         # validate now: a bad case stops the sweep before anything is written
         pf = parse_problem(problem, where, base_path.parent)
-        if offset >= pf.problem.position_bounds_m()[0] and offset > 0:
+        if offset >= pf.problem.position_bounds_m()[0]:  # the window starts beyond 0 m
             r.fail("schedule.clamp_mouth_offset", f"{offset:g} m reaches the installation "
                    f"window (from {pf.problem.position_bounds_m()[0]:g} m) of {cid}; the "
                    "offset is the clamp mouth's distance from the suspension point")
@@ -181,7 +182,6 @@ _TENSION_COLUMNS = {"tension_n": "span.tension", "tension_percent_rts": "span.te
 def _line_rows(line: dict, base: dict, base_dir, r: _Reader) -> list[dict]:
     """One {"overrides", "line", "where"} per row of the span list, every cell checked."""
     import csv
-    import math
 
     r.keys(line, "line.", {"spans", "ruling_span", "reference"})
     if not isinstance(line.get("spans"), str):
@@ -213,10 +213,9 @@ def _line_rows(line: dict, base: dict, base_dir, r: _Reader) -> list[dict]:
                 f"{MAX_CELL_CHARS}")
         if ln.count('"') % 2:
             bad(lineno, "(all)", "an unclosed quote: a cell may not hold a line break")
-        try:
-            cells = next(csv.reader([ln]))
-        except csv.Error as exc:
-            bad(lineno, "(all)", f"not a CSV row ({exc})")
+        # csv refuses nothing on one line (NUL is a character since Python 3.11; the row cap
+        # is below its field limit): what it would refuse is checked above
+        cells = next(csv.reader([ln]))
         for c in cells:
             if len(c) > MAX_CELL_CHARS:
                 bad(lineno, "(all)", f"a cell of {len(c)} characters; at most {MAX_CELL_CHARS}")
@@ -251,7 +250,7 @@ def _line_rows(line: dict, base: dict, base_dir, r: _Reader) -> list[dict]:
         cell = {h: c.strip() for h, c in zip(header, cells)}
 
         def number(col, lo=None, positive=True):
-            txt = cell.get(col, "")
+            txt = cell[col]  # the header holds col (checked above)
             if not NUMBER.match(txt):  # float() would take "3_12" as 312 and " inf"
                 bad(lineno, col, f"{txt!r} is not a number (digits, a decimal point, an "
                     "optional exponent)")
@@ -273,7 +272,7 @@ def _line_rows(line: dict, base: dict, base_dir, r: _Reader) -> list[dict]:
             bad(lineno, "span_id", f"{sid!r} repeats row {seen[sid]}")
         seen[sid] = lineno
         ov: dict = {"span.length": number("length_m")}
-        given = [c for c in forms if cell.get(c, "")]
+        given = [c for c in forms if cell[c]]
         if len(given) != 1:
             bad(lineno, ", ".join(forms), f"give exactly one tension cell per row, got "
                 f"{len(given)} ({', '.join(given) or 'none'})")

@@ -37,10 +37,9 @@ def spreadsheet_safe(table: pd.DataFrame) -> pd.DataFrame:
     beginning with ``= + - @``, a tab or a carriage return gets a leading ``'`` (OWASP's CSV
     injection advice); numbers are left as they are."""
     out = table.copy()
-    for col in out.columns:
-        if out[col].dtype == object or pd.api.types.is_string_dtype(out[col]):
-            out[col] = out[col].map(lambda v: "'" + v if isinstance(v, str) and
-                                    v.startswith(FORMULA_STARTS) else v)
+    for col in out.columns:  # text cells only: a number is never a str
+        out[col] = out[col].map(lambda v: "'" + v if isinstance(v, str) and
+                                v.startswith(FORMULA_STARTS) else v)
     return out
 
 SCHEDULE_COLUMNS = ("span_id", "end", "damper", "distance_from_clamp_m", "orientation",
@@ -136,7 +135,7 @@ def schedule_table(records, clamp_mouth_offset_m: float | None = 0.0,
                          "distance_from_clamp_m": None, "orientation": "",
                          "dampers_per_end": None, "meets_limits": False,
                          "tb273_verdict": "", "strain_convention": strain_convention(rec),
-                         "note": f"case failed: {rec.get('error', '')}"})
+                         "note": f"case failed: {rec.get('error') or 'no error recorded'}"})
             continue
         chosen = rec["chosen"]
         rec_info = rec.get("recommendation", {})

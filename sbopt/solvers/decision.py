@@ -46,11 +46,10 @@ _METRIC_WORDS = {
     "max_damper_clamp_displacement": "largest damper-clamp displacement",
     "max_damper_power": "largest power one damper dissipates",
     "damper_count": "number of dampers",
-    "fatigue_life_years": "fatigue life",
+    "fatigue_life": "fatigue life",
     "fatigue_damage_per_year": "fatigue damage per year",
 }
-_UNITS = {"_microstrain": " (microstrain)", "_mm": " (mm)", "_w": " (W)",
-          "_years": " (years)"}
+_UNITS = {"_microstrain": "microstrain", "_mm": "mm", "_w": "W", "_years": "years"}
 
 
 def metric_words(name: str, unit: bool = True) -> str:
@@ -62,10 +61,8 @@ def metric_words(name: str, unit: bool = True) -> str:
         name, after = name[len("robust_"):], ", worst over the uncertainty set"
     elif name.startswith("spread_"):
         name, prefix = name[len("spread_"):], "spread of the "
-    if name == "fatigue_life_years":
-        return prefix + "fatigue life" + after + (" (years)" if unit else "")
     suffix = next((s for s in _UNITS if name.endswith(s)), "")
-    tail = _UNITS[suffix] if suffix and unit else ""
+    tail = f" ({_UNITS[suffix]})" if suffix and unit else ""
     name = name[: len(name) - len(suffix)]
     for stem, words in _METRIC_WORDS.items():
         if name == stem:
@@ -78,7 +75,7 @@ def metric_words(name: str, unit: bool = True) -> str:
 def metric_unit(name: str) -> str:
     """The unit of a metric from its name's suffix ("microstrain", "mm", "W", "years"; "" for
     counts and ratios)."""
-    return next((u.strip(" ()") for s, u in _UNITS.items() if name.endswith(s)), "")
+    return next((u for s, u in _UNITS.items() if name.endswith(s)), "")
 
 
 def damper_count(item: dict) -> int:
@@ -130,11 +127,12 @@ def margin(item: dict, constraints: dict[str, float],
 
 
 def _robust_key(item: dict, objectives: list[str]) -> float:
+    """The first objective's worst case over the uncertainty set, else its nominal value."""
     rob = item.get("robust") or {}
     for k in (f"robust_{objectives[0]}", objectives[0]):
         if k in rob:
             return float(rob[k])
-    return 0.0
+    return float(item["objectives"][objectives[0]])
 
 
 def _knee(cands: list[dict], objectives: list[str]):
@@ -162,13 +160,15 @@ def _is_robust(items, constraints, objectives) -> bool:
     return any(f"robust_{n}" in (d.get("robust") or {}) for d in items for n in names)
 
 
-def _pick(items, constraints, objectives, rule, tie_margin, min_per_end=0, robust=False,
+def _pick(items, constraints, objectives, rule, tie_margin, min_per_end, robust,
           plateau=None, notes=None):
     """(item, margin, governing) by the rule, or None when items is empty. robust: margins on
     the worst case over the uncertainty set. plateau: callable(items) -> how much each item's
     governing value rises when its dampers move within the plateau (fractions), breaking a tie
     of margins in favour of the flattest; notes: a list the tie-break's words are appended
     to."""
+    if rule not in DECISION_RULES:
+        raise ValueError(f"decision rule {rule!r}: one of {', '.join(DECISION_RULES)}")
     items = [d for d in items if min(_per_end(d)) >= min_per_end]
     if not items:
         return None
@@ -288,12 +288,12 @@ def recommend(front: list[dict], baselines: dict[str, dict], objectives: list[st
             improvement = 100.0 * (1.0 - dv / rv)
     a, b = _per_end(design)
     reason = _reason(design, meets, m, governing, constraints, objectives, best_rule,
-                     best_rule_margin, equals, improvement, rule, bool(feas_rules), robust,
-                     ends)
+                     best_rule_margin, equals, improvement, rule, robust, ends)
     if notes and picked is not None and picked[0] is design:
         reason += " " + notes[0][0].upper() + notes[0][1:] + "."
     if min_per_end:
-        reason += (f" At least {min_per_end} damper(s) per end: {min_reason}.")
+        reason += f" At least {min_per_end} damper(s) per end" + (
+            f": {min_reason}." if min_reason else ".")
     reason += floor_note
     return {"design": design, "rule": rule, "meets_limits": meets,
             "margin": m, "governing_limit": governing, "dampers_per_end": [a, b],
@@ -303,8 +303,7 @@ def recommend(front: list[dict], baselines: dict[str, dict], objectives: list[st
 
 
 def _reason(design, meets, m, governing, constraints, objectives, best_rule, best_rule_margin,
-            equals, improvement, rule, any_rule_feasible, robust=False,
-            ends=("start", "end")) -> str:
+            equals, improvement, rule, robust, ends) -> str:
     words = [_layout_words(design, ends) + "."]
     if not constraints:
         what = (f"the lowest worst case of the {metric_words(objectives[0])} over the "
@@ -336,6 +335,6 @@ def _reason(design, meets, m, governing, constraints, objectives, best_rule, bes
                 else "")
         words.append(f"Best feasible rule of thumb: {best_rule!r} with "
                      f"{100 * best_rule_margin:.1f} % margin{gain}.")
-    elif not any_rule_feasible:
+    else:  # no rule of thumb is feasible (with the floor per end, where there is one)
         words.append("No rule of thumb meets the limits.")
     return " ".join(words)

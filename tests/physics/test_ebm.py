@@ -408,3 +408,25 @@ def test_one_way_with_double_beam_dampers_at_both_ends(method):
         np.testing.assert_allclose(two.clamp_strain[:, 0], two.fymax_strain, rtol=1e-12)
     np.testing.assert_allclose(two.wind_power_w,
                                two.self_damping_w + two.damper_power_w.sum(axis=1), rtol=1e-6)
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e3])
+def test_balances_do_not_depend_on_the_unit_of_power(scale):
+    """Wind, losses and damper coefficient all scaled by one factor (W to MW or mW): the same
+    amplitudes. Written out: wind 0.5 y, self y^2 / r, damper c_d y^2, so y = 0.5 / (1/r + c_d)
+    (capped at y_max = 1 m)."""
+    r = np.array([1.0, 3.0, 1.2, 0.8])
+    cd = np.array([[0.0, 0.5, 0.25, 1.0]])
+    want = np.minimum(0.5 / (1 / r + cd[0]), 1.0)
+    got = balance_amplitude(lambda y: scale * 0.5 * y,
+                            lambda y: scale * (1 / r[:, None] + cd[0][:, None]) * y**2,
+                            np.ones(r.size))
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)
+
+    def ratio(f):
+        return r[np.asarray(f, dtype=int) - 1]
+
+    table = balance_from_table(lambda y, f: scale * 0.5 * y + 0 * f,
+                               lambda y, f: scale * y**2 / ratio(f), scale * cd,
+                               np.arange(1.0, r.size + 1), 1.0)[0]
+    np.testing.assert_allclose(table, want, rtol=1e-9, atol=0)

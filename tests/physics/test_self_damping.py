@@ -5,6 +5,7 @@ here, not by sbopt's energy balance), the scaling rule, unit slips."""
 import dataclasses
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -351,3 +352,59 @@ def test_conversions_and_any_law_as_a_power_law_by_hand():
     with pytest.raises(ValueError, match="^" + re.escape(f'k = {k_yd_typed:.4g} (k_units = '
                                                          '"y/D") implies')):
         power_law(k_yd_typed, 2.44, 5.63, 2.76, DRAKE, "y/D")
+
+
+def _via(function, *args):
+    """A caller between the user's line and the function (as the problem parser is)."""
+    return function(*args)
+
+
+def test_warnings_point_at_the_users_line_and_the_laboratory_span_edge():
+    import inspect
+
+    other = dataclasses.replace(DRAKE, diameter_m=0.0216, mass_per_length_kg_m=0.975)
+    with pytest.warns(SelfDampingWarning) as rec:
+        line = inspect.currentframe().f_lineno + 1
+        self_damping_law("thesis-eq-2.8", other)
+    assert (rec[0].filename, rec[0].lineno) == (__file__, line)
+    with pytest.warns(SelfDampingWarning) as rec:
+        line = inspect.currentframe().f_lineno + 1
+        _via(warn_if_laboratory_law, ThesisSelfDamping(), 60.5)
+    assert (rec[0].filename, rec[0].lineno) == (__file__, line)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warn_if_laboratory_law(ThesisSelfDamping(), 60.0)  # "over 60 m": 60 m itself is not
+
+
+def test_field_calibration_refusals_in_full(monkeypatch):
+    import tomllib
+
+    import sbopt.physics.self_damping as sd
+    from sbopt.catalogues import field_damping
+
+    shipped = tomllib.loads((Path(field_damping.__file__).parent / "self_damping.toml")
+                            .read_text())
+    with pytest.raises(ValueError) as err:
+        field_calibration("nosuch")
+    assert str(err.value) == ("no field calibration for 'nosuch'; calibrated: "
+                              + ", ".join(shipped["laws"]))
+    assert field_calibration("noiseux-1991").law == "noiseux-1991"
+    monkeypatch.setitem(sd.LAW_EXPONENTS, "noiseux-1991", (2.44, 5.36, 2.76, "a slip"))
+    with pytest.raises(ValueError) as err:
+        field_calibration("noiseux-1991")
+    assert str(err.value) == ("the field calibration of noiseux-1991 was made for other "
+                              "exponents (rerun scripts/calibrate_field_damping.py)")
+
+
+def test_a_k_given_in_si_that_is_plausible_in_kilonewtons():
+    """The hint runs over every other unit system, also those after the one given; k_units
+    defaults to SI."""
+    field = self_damping_law("noiseux-1991", DRAKE)
+    l_, m_, n_ = PUBLISHED["noiseux-1991"]
+    slip = dataclasses.replace(field, k=field.k / 1000.0**n_)
+    with pytest.raises(ValueError) as err:
+        check_plausible(slip, DRAKE)
+    assert '(k_units = "SI")' in str(err.value)
+    assert 'the likely slip is the unit system: k_units = "kN" would give zeta = ' in str(
+        err.value)
+    assert power_law(field.k, l_, m_, n_, DRAKE).citation == ""

@@ -95,6 +95,9 @@ def test_limit_source_names_the_convention_and_the_safe_border_line():
     short = limit_source(150.0, "zero-to-peak", "outer-wire", short=True)
     assert len(short) < 130 and "127" in short
     assert limit_source(None, "zero-to-peak", "outer-wire") == "no strain limit given"
+    for near in (149.5, 150.5):  # a limit near 150 is as given, not the vendors' level
+        assert "vendors" not in limit_source(near, "zero-to-peak", "outer-wire")
+        assert "vendors" not in limit_source(near, "zero-to-peak", "outer-wire", short=True)
 
 
 def test_shipped_line_story():

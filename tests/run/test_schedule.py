@@ -206,7 +206,7 @@ def _record(index=0, **over):
            "problem": {"conductor": {"catalogue": "Drake"}, "damper": {"catalogue": "barry-4r"},
                        "span": {"length": 350.0}, "objectives": {}},
            "constraints": {"max_clamp_strain_microstrain": 150.0},
-           "conditions": {"tension_n": 27840.4, "tension_percent_rts": 20.004,
+           "conditions": {"tension_n": 27840.4, "tension_percent_rts": 20.014,
                           "catenary_parameter_m": 1743.84, "tb273_verdict": "needs dampers"},
            "chosen": {"positions_m": [1.2, 348.5, 347.3], "distances_from_end_m": [1.2, 1.5, 2.7],
                       "ends": ["x0", "xL", "xL"],
@@ -244,7 +244,7 @@ def test_schedule_rows_from_hand_built_records():
     row = first.iloc[0]
     assert (row["worst_clamp_strain_microstrain"], row["limit_microstrain"]) == (121.235, 150.0)
     assert (row["tension_n"], row["tension_percent_rts"], row["catenary_parameter_m"]) == (
-        27840, 20.0, 1743.8)
+        27840, 20.01, 1743.8)
     assert (row["damper_type"], row["conductor"], row["span_length_m"]) == (
         "barry-4r", "Drake", 350.0)
     assert row["measured_from"] == "clamp mouth (100 mm from the suspension point)"
@@ -263,12 +263,23 @@ def test_schedule_rows_from_hand_built_records():
     f = t.iloc[7]
     assert (f["note"], f["strain_convention"], bool(f["meets_limits"])) == (
         "case failed: boom", "peak-to-peak", False)
+    assert (f["end"], f["orientation"], f["tb273_verdict"]) == ("", "", "")
+    assert pd.isna(f["damper"]) and pd.isna(f["dampers_per_end"])
+    assert pd.isna(f["distance_from_clamp_m"])
+    silent = schedule_table([{k: v for k, v in failed.items() if k != "error"}])
+    assert silent.iloc[0]["note"] == "case failed: no error recorded"
+    no_rec = {k: v for k, v in _record(5).items() if k != "recommendation"}
+    assert schedule_table([no_rec]).iloc[0]["meets_limits"]  # the chosen's feasibility
+    no_rec["chosen"] = {**no_rec["chosen"], "feasible": False}
+    assert not schedule_table([no_rec]).iloc[0]["meets_limits"]
+    assert str(t["damper"].dtype) == "Int64" and str(t["dampers_per_end"].dtype) == "Int64"
     one_end = _record(4, chosen={**_record()["chosen"], "positions_m": [1.2],
                                  "distances_from_end_m": [1.2], "ends": ["x0"],
                                  "orientations": ["symmetric"]},
                       line={"span_id": "S4"})
     t = schedule_table([one_end], clamp_mouth_offset_m=None)
     assert list(t["end"]) == ["start", "end"] and list(t["dampers_per_end"]) == [1, 0]
+    assert list(t["span_id"]) == ["S4", "S4"]
     assert list(t["orientation"]) == ["symmetric", ""]
     assert t.iloc[0]["distance_from_clamp_m"] == 1.2
     assert t.iloc[0]["measured_from"] == "suspension point"
@@ -297,6 +308,13 @@ def test_schedule_helpers_by_hand():
     own = {"chosen": {"objectives": {"max_clamp_strain_microstrain": 80.0},
                       "constraint_values": {"max_clamp_strain_microstrain": 81.0}}}
     assert worst_clamp_strain(own) == (81.0, None)
+    both = {"chosen": {"objectives": {"max_clamp_strain_high_microstrain": 95.0,
+                                      "max_clamp_strain_microstrain": 100.0}},
+            "constraints": {"max_clamp_strain_high_microstrain": 140.0,
+                            "max_clamp_strain_microstrain": 150.0}}
+    assert worst_clamp_strain(both) == (100.0, 150.0)  # the span's own limit, by name
+    assert worst_clamp_strain({"chosen": {"constraint_values": {
+        "max_clamp_strain_microstrain": 70.0}}}) == (70.0, None)
 
 
 def test_the_xlsx_cells_by_hand(tmp_path):
@@ -308,7 +326,7 @@ def test_the_xlsx_cells_by_hand(tmp_path):
 
     table = pd.DataFrame({"span_id": ["=S1", "S2"], "distance_from_clamp_m": [1.25, None],
                           "dampers_per_end": pd.array([1, None], dtype="Int64"),
-                          "tb273_verdict": ["needs dampers", ""]})
+                          "tb273_verdict": ["needs dampers", "bare"]})
     path = tmp_path / "s.xlsx"
     write_schedule_xlsx(path, table, {"line": "L1", "sbopt": 1})
     ws = load_workbook(path).active
@@ -323,6 +341,7 @@ def test_the_xlsx_cells_by_hand(tmp_path):
     assert ws.cell(5, 1).value == "=S1" and ws.cell(5, 1).data_type == "s"
     assert (ws.cell(5, 2).value, ws.cell(5, 3).value) == (1.25, 1)
     assert ws.cell(6, 2).value is None and ws.cell(6, 3).value is None
+    assert ws.cell(6, 4).value == "bare"  # a cell after empty ones is written
     assert ws.freeze_panes == "A5"
     write_schedule_xlsx(tmp_path / "empty.xlsx", table.iloc[:0], {})
     assert load_workbook(tmp_path / "empty.xlsx").active.freeze_panes is None
@@ -369,3 +388,14 @@ def test_schedule_verdict_columns_and_a_common_layout_by_hand():
     line["groups"][0]["common"]["per_span"]["S0"] = {**above, "own_margin": None}
     assert schedule_table([rec], line=line).iloc[0]["note"] == \
         "the common layout of Drake at H/w 1700-1800 m"
+    unmet = {**rec, "recommendation": {"meets_limits": False}}
+    assert schedule_table([unmet], line=line).iloc[0]["note"] == (
+        "the common layout of Drake at H/w 1700-1800 m; no layout found meets every limit")
+    line["groups"][0]["common"]["per_span"]["S0"] = {**above, "own_margin": 0.25}
+    assert schedule_table([rec], line=line).iloc[0]["note"].endswith(
+        "(margin 25.0 %, 0.0 % below the span's own)")
+    no_value = {**above, "own_margin": 0.3, "margin": 0.2, "values": {}}
+    line["groups"][0]["common"]["per_span"]["S0"] = no_value
+    t = schedule_table([rec], line=line)
+    assert t.iloc[0]["note"].endswith("(margin 20.0 %, 10.0 % below the span's own)")
+    assert t.iloc[0]["worst_clamp_strain_microstrain"] == 121.235  # the case's own value

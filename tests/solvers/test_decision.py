@@ -322,8 +322,201 @@ def test_every_reason_in_full():
         "suspension-clamp strain 120 microstrain against the limit 150 microstrain (20.0 % "
         "margin). No rule of thumb meets the limits.")
     ratio = {"max_amplitude_over_diameter": 0.5}
-    a = dict(d, constraint_values={"max_amplitude_over_diameter": 0.25})
+    a = dict(d, constraint_values={"max_amplitude_over_diameter": 0.25},
+             objectives={"max_amplitude_over_diameter": 0.25})
     assert recommend([a], {}, ["max_amplitude_over_diameter"], ratio)["reason"] == lay + (
         " The fewest dampers that meet every limit, then the largest margin: largest antinode "
         "amplitude over D 0.25 against the limit 0.5 (50.0 % margin). No rule of thumb meets "
         "the limits.")
+
+
+def test_same_layout_at_its_default_and_a_custom_tolerance():
+    from sbopt.solvers.decision import same_layout
+
+    a = item(([1.0], [2.0]), 100.0)
+    assert same_layout(a, item(([1.005], [2.0]), 90.0))  # 5 mm: one installation
+    assert not same_layout(a, item(([1.02], [2.0]), 90.0))  # 20 mm: two
+    assert same_layout(a, item(([1.25], [2.0]), 90.0), tolerance_m=0.25)  # exactly at it
+    assert not same_layout(a, item(([1.0], [2.0]), 90.0, orient="heavy-to-end"))
+
+
+def test_the_knee_does_not_depend_on_the_objectives_units_or_origin():
+    """Normalised per objective: scaling one objective (mm vs m, 1000x or 1/1000) or shifting
+    it, or adding a constant objective, leaves the knee where it was."""
+    base = [(10.0, 100.0), (20.0, 40.0), (22.0, 38.0), (30.0, 36.0), (100.0, 35.0)]
+
+    def front(pts, names):
+        out = []
+        for k, vals in enumerate(pts):
+            it = item(([1.0 + 0.1 * k], [1.0]), 100.0)
+            it["objectives"] = dict(zip(names, vals))
+            out.append(it)
+        return out
+
+    objs = ["max_clamp_strain_low_microstrain", "max_clamp_strain_high_microstrain"]
+    picks = []
+    for tr in (lambda lo, hi: (lo, hi), lambda lo, hi: (1000 * lo, hi),
+               lambda lo, hi: (lo / 1000, hi + 500), lambda lo, hi: (lo, hi / 1000)):
+        f = front([tr(*p) for p in base], objs)
+        picks.append(f.index(recommend(f, {}, objs, LIMIT, rule="knee")["design"]))
+    three = objs + ["damper_count"]
+    f = front([(lo, hi, 2.0) for lo, hi in base], three)
+    picks.append(f.index(recommend(f, {}, three, LIMIT, rule="knee")["design"]))
+    assert picks[0] in (1, 2) and picks == [picks[0]] * 5
+    # three designs are enough for a knee; one objective is not
+    f = front([(10.0, 100.0), (20.0, 40.0), (100.0, 35.0)], objs)
+    assert recommend(f, {}, objs, LIMIT, rule="knee")["design"] is f[1]
+    one = front([(p[1],) for p in base], objs[1:])
+    for it, m in zip(one, (140.0, 120.0, 149.0, 130.0, 145.0)):
+        it["constraint_values"] = {"max_clamp_strain_microstrain": m}
+    assert recommend(one, {}, objs[1:], LIMIT, rule="knee")["design"] is one[1]  # margin
+    # a front pymoo finds no knee on: the margin decides
+    flat = front([(0.0, 100.0), (5.0, 50.0), (6.0, 49.0), (50.0, 45.0), (52.0, 6.0), (53.0, 5.0),
+                  (100.0, 0.0)], objs)
+    for it, m in zip(flat, (140.0, 120.0, 149.0, 130.0, 110.0, 145.0, 135.0)):
+        it["constraint_values"] = {"max_clamp_strain_microstrain": m}
+    assert recommend(flat, {}, objs, LIMIT, rule="knee")["design"] is flat[4]
+
+
+def test_without_limits_the_lowest_first_objective_of_several():
+    objs = ["max_clamp_strain_microstrain", "max_damper_power_w"]
+    a, b = item(([1.0], [1.0]), 120.0), item(([2.0], [2.0]), 110.0)
+    for it in (a, b):
+        it["objectives"]["max_damper_power_w"] = 1.0
+    assert recommend([a, b], {}, objs, {})["design"] is b
+    # a robust value of the second objective only does not make the choice robust
+    b["robust"] = {"robust_max_damper_power_w": 9.0}
+    r = recommend([a, b], {}, objs, {})
+    assert r["design"] is b and "uncertainty set" not in r["reason"]
+    # robust values on some designs only: the nominal first objective decides
+    b["robust"] = {"robust_max_clamp_strain_microstrain": 100.0}
+    assert recommend([a, b], {}, objs, {})["design"] is b
+    a["robust"] = {"robust_max_clamp_strain_microstrain": 90.0}
+    assert recommend([a, b], {}, objs, {})["design"] is a
+
+
+def test_robust_margins_decide_the_least_violating_the_rules_and_the_governing_limit():
+    limits = {"max_clamp_strain_microstrain": 150.0, "max_damper_clamp_strain_microstrain": 150.0}
+
+    def two(strain, damper_strain, rob, rob_damper, dists=([1.0], [1.0]), feasible=None):
+        it = item(dists, strain, feasible=feasible)
+        it["constraint_values"]["max_damper_clamp_strain_microstrain"] = damper_strain
+        it["robust"] = {"robust_max_clamp_strain_microstrain": rob,
+                        "robust_max_damper_clamp_strain_microstrain": rob_damper}
+        return it
+
+    # nothing feasible: nominally x violates least, over the set y does
+    x = two(160.0, 100.0, 250.0, 100.0, feasible=False)
+    y = two(170.0, 100.0, 180.0, 100.0, ([2.0], [2.0]), feasible=False)
+    assert recommend([x, y], {}, OBJS, limits)["design"] is y
+    # rules only: the robust margin picks the rule
+    r1 = two(100.0, 100.0, 149.0, 100.0)
+    r2 = two(120.0, 130.0, 125.0, 100.0, ([2.0], [2.0]))  # nominally its damper clamp governs
+    r = recommend([], {"r1": r1, "r2": r2}, OBJS, limits)
+    assert r["design"] is r2 and r["best_rule"] == "r2"
+    # the best rule among feasible ones is robust too, and its gain is on robust values
+    d = two(90.0, 100.0, 110.0, 100.0, ([3.0], [3.0]))
+    r = recommend([d], {"r1": r1, "r2": r2}, OBJS, limits)
+    assert r["design"] is d and r["best_rule"] == "r2"
+    assert r["improvement_pct"] == pytest.approx(100 * (1 - 110.0 / 125.0))
+    # an infeasible optimum yields to a feasible rule, governed by the robust values
+    bad = two(140.0, 200.0, 140.0, 120.0, ([3.0], [3.0]), feasible=False)
+    r = recommend([bad], {"r2": r2}, OBJS, limits)
+    assert r["design"] is r2 and r["governing_limit"] == "max_clamp_strain_microstrain"
+
+
+def test_rules_tied_on_margin_are_decided_by_the_first_objective():
+    objs = ["max_damper_power_w"]
+    r1 = item(([1.0], [1.0]), 100.0)
+    r2 = item(([2.0], [2.0]), 101.0)  # within the 1 % tie margin of r1
+    r1["objectives"], r2["objectives"] = {objs[0]: 5.0}, {objs[0]: 3.0}
+    d = item(([1.0, 2.0], [1.0, 2.0]), 90.0)
+    d["objectives"] = {objs[0]: 9.0}
+    r = recommend([d], {"r1": r1, "r2": r2}, objs, LIMIT)
+    assert r["best_rule"] == "r2" and r["design"] is r2  # fewer dampers than d
+    assert recommend([d], {"r1": r1, "r2": r2}, objs, LIMIT, tie_margin=0.0)["best_rule"] == "r1"
+
+
+def test_a_rule_at_the_limit_against_an_optimum_at_the_limit():
+    """Margins of exactly 0 are margins, not missing values: an optimum and a rule both at the
+    limit with as many dampers keep the optimum; a rule with a margin beats an optimum at the
+    limit."""
+    d = item(([1.0], [1.0]), 150.0)
+    at = item(([2.0], [2.0]), 150.0)
+    assert recommend([d], {"at": at}, OBJS, LIMIT)["design"] is d
+    better = item(([2.0], [2.0]), 75.0)
+    assert recommend([d], {"better": better}, OBJS, LIMIT)["design"] is better
+
+
+def test_tolerance_merges_the_front_and_names_the_rule_it_equals():
+    a = item(([1.0], [1.0]), 140.0)
+    b = item(([1.1], [1.0]), 100.0)
+    assert recommend([a, b], {}, OBJS, LIMIT)["design"] is b
+    r = recommend([a, b], {"near": item(([1.15], [1.0]), 145.0)}, OBJS, LIMIT, tolerance_m=0.2)
+    assert r["design"] is a and r["equals_rule"] == "near"
+    assert r["rule"] == "fewest-then-margin"
+    assert recommend([a, b], {}, OBJS, LIMIT, rule="knee")["rule"] == "knee"
+
+
+def test_a_gain_against_a_rule_on_small_values():
+    ratio = {"max_amplitude_over_diameter": 0.8}
+    objs = ["max_amplitude_over_diameter"]
+
+    def amp(dists, v):
+        it = item(dists, 100.0)
+        it["objectives"] = {objs[0]: v}
+        it["constraint_values"] = {objs[0]: v}
+        return it
+
+    r = recommend([amp(([1.0], [1.0]), 0.2)], {"rule": amp(([2.0], [2.0]), 0.5)}, objs, ratio)
+    assert r["improvement_pct"] == pytest.approx(60.0)
+    # a rule whose value is 0 leaves no gain to state
+    z = recommend([amp(([1.0], [1.0]), 0.0)], {"zero": amp(([2.0], [2.0]), 0.0)}, objs, ratio)
+    assert z["improvement_pct"] is None
+    assert z["reason"].endswith("Best feasible rule of thumb: 'zero' with 100.0 % margin.")
+
+
+def test_a_floor_per_end_without_a_reason_and_a_tie_note_in_full():
+    one = item(([1.0], [1.0]), 100.0)
+    r = recommend([one], {}, OBJS, LIMIT, min_per_end=1)
+    assert r["reason"].endswith("No rule of thumb meets the limits. At least 1 damper(s) per end.")
+    best = item(([1.95], [1.95]), 100.0)
+    mid = item(([1.5], [1.5]), 100.5)
+    flat = item(([1.07], [1.07]), 101.2)
+    rises = {id(best): 0.30, id(mid): 0.12, id(flat): 0.08}
+    r = recommend([best, mid, flat], {}, OBJS, LIMIT, plateau=lambda t: [rises[id(d)] for d in t])
+    assert r["design"] is flat
+    assert r["reason"] == (
+        "1 + 1 damper(s), mm from the suspension point — start: 1070 mm (heavy-to-mid); end: "
+        "1070 mm (heavy-to-mid). The fewest dampers that meet every limit, then the largest "
+        "margin: worst suspension-clamp strain 101 microstrain against the limit 150 "
+        "microstrain (32.5 % margin). No rule of thumb meets the limits. 3 designs tie within "
+        "1 % of the best margin: this one's governing value rises least when its dampers move "
+        "within the plateau (8.0 %, the others 12.0-30.0 %), the widest plateau.")
+    # no plateau, equal first objectives: the larger margin
+    near = item(([1.2], [1.2]), 100.8)
+    near["objectives"] = dict(best["objectives"])
+    assert recommend([near, best], {}, OBJS, LIMIT)["design"] is best
+    # equal rises: the larger margin
+    even = recommend([best, flat], {}, OBJS, LIMIT, plateau=lambda t: [0.1] * len(t))
+    assert even["design"] is best
+
+
+def test_a_plateau_is_asked_only_about_a_tie():
+    asked = []
+    best, far = item(([1.95], [1.95]), 100.0), item(([3.0], [3.0]), 110.0)
+    r = recommend([best, far], {}, OBJS, LIMIT, plateau=lambda t: asked.append(t) or [0.0])
+    assert r["design"] is best and asked == [] and "tie" not in r["reason"]
+
+
+def test_metric_words_of_the_fatigue_metrics():
+    from sbopt.solvers.decision import metric_unit, metric_words
+
+    assert metric_words("fatigue_life_years") == "fatigue life (years)"
+    assert metric_words("fatigue_life_years", unit=False) == "fatigue life"
+    assert metric_words("robust_fatigue_life_years") == (
+        "fatigue life, worst over the uncertainty set (years)")
+    assert metric_words("fatigue_damage_per_year") == "fatigue damage per year"
+    assert [metric_unit(n) for n in ("fatigue_life_years", "max_damper_power_w",
+                                     "max_damper_clamp_displacement_mm", "damper_count")] == [
+        "years", "W", "mm", ""]
