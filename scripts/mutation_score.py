@@ -160,6 +160,85 @@ ACCEPTED = [
      "fronts (none of 3000 random 2-objective fronts gave two), so no test can reach it"),
     ("sbopt/solvers/decision.py", "np.where(span > 0, span, 1.0)", "np.where(span > 0, span, 2.0)",
      "a constant objective normalises to 0 whatever it is divided by"),
+    ("sbopt/physics/span.py", "def global_stiffness(span: Span, lay: Layout, omega, loss_factor=0.0",
+     "def global_stiffness(", "every caller passes undamped=True, where the loss factor is not "
+     "read: the defaults are never used"),
+    ("sbopt/physics/span.py", "np.broadcast_to(np.asarray(loss_factor, dtype=float), omega.shape)",
+     "np.broadcast_to(", "the loss factor of an undamped stiffness (every caller's) is not read"),
+    ("sbopt/physics/span.py", "np.asarray(lay.damper_nodes, dtype=np.int64)",
+     "np.asarray(lay.damper_nodes, ", "node indices are Python ints already: int64 either way"),
+    ("sbopt/physics/ebm.py", "np.asarray(lay.damper_nodes, dtype=np.int64)",
+     "np.asarray(lay.damper_nodes, ", "node indices are Python ints already: int64 either way"),
+    ("sbopt/physics/span.py", "suspension_clamp=False,", "suspension_clamp=None,",
+     "None for False in a flag the callee tests for truth (required, strict, unit, index)"),
+    ("sbopt/physics/ebm_coupled.py", "b = np.zeros(shape + (n_dofs,), dtype=complex)",
+     "b = np.zeros(shape + (n_dofs,), )", "the probe load is real: its dtype does not change "
+     "the solves (the stiffness is complex)"),
+    ("sbopt/physics/ebm_coupled.py", "side = np.zeros(shape, dtype=np.int64)",
+     "side = np.zeros(shape, )", "a side held as floats: the same +-1 and 0"),
+    ("sbopt/physics/ebm_coupled.py", "np.broadcast_to(cap, (rows, 1))[:, 0]",
+     "np.broadcast_to(cap, (rows, 2))[:, 0]", "the first column of a broadcast is the same "
+     "whatever the number of columns"),
+    ("sbopt/physics/ebm_coupled.py", "cd = np.zeros((rows, f_count, 0))",
+     "cd = np.zeros((rows, f_count, 1))", "a bare span's extra damper coefficient is 0: it "
+     "adds no power"),
+    ("sbopt/physics/ebm_coupled.py", "if mu.ndim == 2 and mu.shape[1] == 1 and not _ARRAY_NEWTON:",
+     "if mu.ndim == 2 or mu.shape[1]", "the compiled and the array Newton give the same root "
+     "(tests/physics/test_balance_kernel.py checks they agree); the mutant only picks the "
+     "other one"),
+    ("sbopt/physics/ebm_coupled.py", "dup = np.any(np.abs(cand[:j] - cand[j]) <= tol, axis=0)",
+     "< tol", "two candidate roots exactly the tolerance apart: probability zero"),
+    ("sbopt/physics/ebm_coupled.py", "for j in range(1, cand.shape[0]):",
+     "for j in range(2, cand.shape[0]):", "a duplicate candidate root kept: the worst root "
+     "taken from them is the same"),
+    ("sbopt/physics/ebm_coupled.py", "step = np.where(size > cap[sel], step * cap[sel] / size, step)",
+     "size >= cap[sel]", "a Newton step exactly at its cap: the capped step is the step"),
+    ("sbopt/physics/ebm.py", "def balance_amplitude(wind, loss, y_max_m, n_grid=400):",
+     "n_grid=401", "a finer search grid: the same root"),
+    ("sbopt/physics/ebm.py", "fields=True, n_grid=400)", "fields=True, ",
+     "a finer search grid: the same root"),
+    ("sbopt/physics/ebm.py", "q = np.zeros((f.size, nd, 2), dtype=complex)",
+     "q = np.zeros((f.size, nd, 2), ", "the one-way EBM's clamp motions come from the undamped "
+     "(real) standing wave: a real array holds them exactly"),
+    ("sbopt/physics/ebm.py", "np.stack([ms.clamp_dofs(j) for j in range(nd)], axis=1).astype(complex)",
+     ".astype(None)", "the two-way EBM's modes are undamped, so real: a real array holds "
+     "them exactly"),
+    ("sbopt/physics/ebm.py", "np.zeros((f.size, 0, 2), complex)", "np.zeros((f.size, 0, ",
+     "the dtype or last size of an array with no damper: nothing is read from it"),
+    ("sbopt/physics/ebm.py", "np.zeros((f.size, 0, 2), complex)", "np.zeros((f.size, 1, 2), complex)",
+     "a bare span given one motionless pseudo-damper: it dissipates nothing"),
+    ("sbopt/physics/ebm.py", "ms.nodal[:, 2 * s:2 * s + 4])", "ms.nodal[:, 2 * s:",
+     "segment_max_abs reads the first four dofs of the slice, the segment's own: a longer "
+     "slice from the same start is the same"),
+    ("sbopt/physics/ebm.py", "t = np.clip((g0 - cd) / np.where(g0 != g1, g0 - g1, 1.0), 0.0, 1.0)",
+     "t = np.clip(", "on a crossing interval g0 > c_d >= g1, so t is in [0, 1] unclipped and "
+     "g0 != g1; the clip and the guard act only on saturated rows, which return y_max"),
+    ("sbopt/physics/ebm.py", "den = np.where(hlo != hhi, hlo - hhi, 1.0)", "hlo - hhi, 2.0)",
+     "the bracket has h(lo) > 0 >= h(hi), so they never are equal; saturated rows return y_max"),
+    ("sbopt/physics/ebm.py", "x = np.clip(lo + (hi - lo) * hlo / den, lo, hi)", "x = np.clip(",
+     "an Illinois step inside a bracket h(lo) > 0 >= h(hi) stays in it; saturated rows "
+     "return y_max"),
+    ("sbopt/physics/ebm.py", "lay = layout(span, (0.381966 * span.length_m,))",
+     "lay = layout(span, (0.381966 / span.length_m,))", "any interior node of a bare span: "
+     "where it lies does not change the span"),
+    ("sbopt/physics/ebm_coupled.py", "for dof in (1, 2 * n - 1):", "for dof in (1, 2 * n - 2):",
+     "the last node's displacement is held, so its index is -1: the last free dof, which is "
+     "the rotation 2n-1 itself"),
+    ("sbopt/solvers/decision.py", "f = (f - f.min(axis=0)) / np.where", "f = (f + f.min(axis=0))",
+     "a shift of the normalised objectives: pymoo's trade-off measure takes differences "
+     "between designs, so the knee stays"),
+    ("sbopt/solvers/decision.py", "f = (f - f.min(axis=0)) / np.where", "f.min(axis=None))",
+     "a shift of the normalised objectives: pymoo's trade-off measure takes differences "
+     "between designs, so the knee stays"),
+    ("sbopt/solvers/decision.py", "if len(cands) < 3 or f.shape[1] < 2:",
+     "if len(cands) < 3 and f.shape[1] < 2:", "pymoo finds no knee on one objective or on two "
+     "designs either: the same fall-back to the margin"),
+    ("sbopt/physics/turbulence.py", 'TurbulenceEstimate(TB273_TURBULENCE[cat], int(cat), "tb273",',
+     "TurbulenceEstimate(TB273_TURBULENCE[cat], int(cat), assumed_category",
+     'the estimate\'s model defaults to "tb273"'),
+    ("sbopt/physics/self_damping.py", "SelfDampingWarning, stacklevel=3)", "SelfDampingWarning, ",
+     "the warning's stack level: mutmut's trampoline adds a frame, so the line a warning "
+     "names is checked in the plain suite only (tests/physics/test_self_damping.py)"),
     ("sbopt/solvers/decision.py", 'notes[0][0].upper()', 'notes[0][0].lower()',
      "the tie note begins with a digit (the number of tied designs)"),
     ("sbopt/solvers/decision.py", 'raise ValueError(f"decision rule {rule!r}: one of',
@@ -204,6 +283,18 @@ KNOWN = [
     # (module, text of the original line, text of the mutated line, why it is accepted)
     ("sbopt/physics/ebm.py", "cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)", ">= 0",
      "a grid point exactly on the balance (h = 0 W): probability zero for computed powers"),
+    ("sbopt/physics/ebm.py", "cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)", "(h[:, 1:] < 0)",
+     "a grid point exactly on the balance (h = 0 W): probability zero for computed powers"),
+    ("sbopt/physics/ebm.py", "pos = hx > 0", "pos = hx >= 0",
+     "a polishing point exactly on the root: probability zero"),
+    ("sbopt/physics/ebm.py", "ends = ms.conductor_shape([0.0, span.length_m], 1) * np.array([1.0, -1.0])",
+     "np.array([1.0, +1.0])", "the slope's sign at x = L: the clamp strain takes the loop "
+     "slope's magnitude on the pinned ends tested (a rotational support would combine it "
+     "with the curvature)"),
+    ("sbopt/physics/ebm.py", "left = ms.conductor_shape([x - 1e-7], 2)[:, 0]",
+     "left = ms.conductor_shape([x + 1e-7], 2)[:, 0]", "the curvature just left of a damper "
+     "clamp: equal to the right for a translational damper (the two-way tests' dashpots); only "
+     "a clamp moment makes the sides differ"),
     ("sbopt/physics/ebm.py", "top = h[:, -1] > 0", "top = h[:, -1] >= 0",
      "the wind exactly equal to the losses at the curve's end: probability zero"),
     ("sbopt/physics/ebm.py", "above = g[None, :, :] > cd[..., None]", ">= cd",
@@ -226,6 +317,19 @@ KNOWN = [
      "a hint's damping ratio exactly at the end of the plausible range: probability zero"),
     ("sbopt/problems/verdict.py", "abs(zero_to_peak - 150.0) < 1e-9",
      "abs(zero_to_peak - 150.0) <= 1e-9", "a limit exactly 1e-9 from 150 microstrain"),
+    ("sbopt/physics/span.py", "ratio = math.sqrt(min(ei_min / ei, 0.999999))",
+     "ratio = math.sqrt(min(ei_min / ei, 1.99", "the cap applies only where EI_min reaches EI "
+     "(a solid rod); every stranded conductor has EI_min < EI"),
+    ("sbopt/physics/ebm_coupled.py", 'raise ValueError("the span has no free degree of freedom',
+     "raise ValueError(None)", "a span with no free node cannot come from a span file (the "
+     "model always meshes the span): the message guards an internal call"),
+    ("sbopt/physics/ebm_coupled.py", "side = np.where(order >= n0, 1.0, -1.0)", "side = np.where(",
+     "the side of the second start where the first failed: a heuristic (the neighbouring bare "
+     "resonance below or above); on the tested spans either side converges to the same "
+     "nearest root"),
+    ("sbopt/service/security.py", "own = f\"{scheme}://{headers.get('host', '').lower()}\"",
+     "headers.get('host', 'XXXX')", "a request without a Host header whose Origin is "
+     "'scheme://xxxx': browsers always send Host, so no browser request is judged otherwise"),
     ("sbopt/physics/wind_power.py", "np.where(x < px[0]", "np.where(x <= px[0]",
      "at the curve's first point both branches give its value"),
     ("sbopt/physics/wind_power.py", "np.where(x > px[-1]", "np.where(x >= px[-1]",

@@ -222,8 +222,8 @@ def test_balances_saturate_at_the_curve_end_and_find_sub_watt_roots(solver):
     (no vibration). Row by row, and for the tabulated balance with c_d = 0."""
     from sbopt.physics.ebm import balance_from_table
 
-    r = np.array([1.0, 3.0, 1.2, 1e-7])
-    want = np.array([0.5, 1.0, 0.6, 0.0])
+    r = np.array([1.0, 3.0, 1.2, 1e-7, 100.0])
+    want = np.array([0.5, 1.0, 0.6, 0.0, 1.0])  # r = 100: the net power still rising at 1 m
     if solver == "bisection":
         got = balance_amplitude(lambda y: 0.5 * y, lambda y: y**2 / r[:, None],
                                 np.ones(r.size))
@@ -430,3 +430,43 @@ def test_balances_do_not_depend_on_the_unit_of_power(scale):
                                lambda y, f: scale * y**2 / ratio(f), scale * cd,
                                np.arange(1.0, r.size + 1), 1.0)[0]
     np.testing.assert_allclose(table, want, rtol=1e-9, atol=0)
+
+
+def test_a_balance_whose_wind_outgrows_the_losses_saturates_exactly():
+    """Wind y^3, losses y^2 / 10 (W, y in m): beyond 0.1 m the wind wins ever more, so the
+    amplitude is the curve's range end, 1 m, exactly (not the last grid point below it)."""
+    for y_max in (1.0, 0.5):
+        got = balance_amplitude(lambda y: y**3, lambda y: 0.1 * y**2, np.array([y_max]))
+        assert got[0] == y_max
+        table = balance_from_table(lambda y, f: y**3 + 0 * f, lambda y, f: 0.1 * y**2 + 0 * f,
+                                   np.zeros((1, 1)), np.array([10.0]), y_max)
+        assert table[0, 0] == y_max
+
+
+def test_the_f_ymax_strain_is_nan_per_frequency_without_stranding_data():
+    """A conductor given by D, m and EI alone has no outer wire: its f y_max strain is NaN at
+    every frequency (an array of the frequencies' shape), the other results are numbers."""
+    from sbopt.physics.conductor import Conductor
+
+    plain = Conductor(DRAKE.diameter_m, DRAKE.mass_per_length_kg_m, DRAKE.bending_stiffness_n_m2,
+                      DRAKE.rated_tensile_strength_n)
+    span = Span(plain, 120.0, 27840.0)
+    f = np.linspace(10.0, 30.0, 5)
+    res = ebm_one_way(span, f, CURVES["cigre"], self_damping_law("noiseux-1991", DRAKE),
+                      strain_method="solid-beam")
+    assert res.fymax_strain.shape == (5,) and res.fymax_strain.dtype == float
+    assert np.all(np.isnan(res.fymax_strain)) and np.all(res.amplitude_m > 0)
+
+
+def test_the_two_way_f_ymax_strain_on_a_bare_span_is_the_one_way():
+    """On a bare span the two-way EBM's modes are the one-way's standing waves: the same
+    amplitude, and the same f y_max strain at both clamps."""
+    from tests.conftest import DRAKE_STRANDED
+
+    span = Span(DRAKE_STRANDED, 120.0, 27840.0)
+    law = self_damping_law("noiseux-1991", DRAKE_STRANDED)
+    two = ebm_two_way(span, CURVES["cigre"], law, 8.0, 30.0, strain_method="fymax")
+    one = ebm_one_way(span, two.frequency_hz, CURVES["cigre"], law, strain_method="fymax")
+    np.testing.assert_allclose(two.amplitude_m, one.amplitude_m, rtol=1e-6)
+    assert two.clamp_strain.shape == (two.frequency_hz.size, 2)
+    np.testing.assert_allclose(two.clamp_strain, one.clamp_strain, rtol=1e-6)

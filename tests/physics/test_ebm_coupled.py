@@ -61,6 +61,26 @@ def test_bare_span_in_turbulent_flow_equals_the_classical_ebm(iu):
     assert np.all(one.amplitude_m < smooth.amplitude_m)
 
 
+def test_the_f_ymax_strain_of_the_coupled_ebm_on_a_bare_span():
+    """The amplitude-based strain (f y_max, Eq 2.27) of the coupled EBM equals the one-way
+    EBM's on a bare span at its natural frequencies (same y0, same formula), and it is
+    pi d_a sqrt(m / EI_min) f y_max by hand."""
+    import math
+
+    from tests.conftest import DRAKE_STRANDED
+
+    span = Span(DRAKE_STRANDED, 120.0, 27840.0)
+    fn = natural_frequencies_hz(span, max_frequency_hz=40.0, min_frequency_hz=8.0)
+    one = ebm_one_way(span, fn, CURVES["cigre"], LAW, strain_method="fymax")
+    cpl = ebm_coupled(span, fn, CURVES["cigre"], LAW, strain_method="fymax")
+    assert np.all(np.isfinite(cpl.clamp_strain)) and np.all(cpl.clamp_strain > 0)
+    np.testing.assert_allclose(cpl.clamp_strain, one.clamp_strain, rtol=1e-6)
+    c = DRAKE_STRANDED
+    hand = math.pi * c.outer_wire_diameter_m * np.sqrt(
+        c.mass_per_length_kg_m / c.min_bending_stiffness_n_m2) * fn * cpl.amplitude_m
+    np.testing.assert_allclose(cpl.clamp_strain, np.stack([hand, hand], axis=-1), rtol=1e-6)
+
+
 def test_a_light_damper_tends_to_the_classical_ebm():
     """A tiny lumped damper near a support (suspended mass, spring and dashpot scaled by s,
     tuned to 112 Hz, above the band): coupled -> one-way at the bare span's natural
@@ -316,3 +336,28 @@ def test_random_layouts_converge_at_field_damping():
             out = evaluate_layouts(p, lay, ("max_clamp_strain_microstrain",))
             assert np.all(np.isfinite(out["max_clamp_strain_microstrain"]))
             assert np.all(out["max_clamp_strain_microstrain"] > 0)
+
+
+def test_the_flags_of_the_coupled_balance_on_a_bare_span():
+    """On a bare span every loop has the antinode amplitude, so the share of the CIGRE curve's
+    input fed by its constant term is the one-loop share c0 / P(y/D) (evaluator's formula),
+    and the below-the-data flag is the one-way EBM's (amplitudes here above the first point)."""
+    from sbopt.physics.ebm_coupled import coupled_balance
+    from sbopt.problems.evaluator import constant_share
+
+    span = Span(DRAKE, 120.0, 27840.0)
+    fn = natural_frequencies_hz(span, max_frequency_hz=40.0, min_frequency_hz=8.0)
+    lay = layout(span)
+    w = 2 * np.pi * fn[None, :]
+    cigre = CURVES["cigre"]
+    bal = coupled_balance(span.conductor, span.tension_n, lay.positions_m[None, :],
+                          np.asarray(lay.damper_nodes, dtype=np.int64)[None, :],
+                          damper_blocks(span, w), w,
+                          span.support_rotational_stiffness_n_m_per_rad, cigre, LAW)
+    y_over_d = bal.amplitude_m[0] / DRAKE.diameter_m
+    share = constant_share(cigre, y_over_d)
+    assert np.all(share > 0) and np.all(share < 1)
+    np.testing.assert_allclose(bal.constant_share[0], share, rtol=1e-9)
+    one = ebm_one_way(span, fn, cigre, LAW)
+    assert not bal.below_curve_data.any() and not one.below_curve_data.any()
+    assert np.all(y_over_d > cigre.valid_range[0])

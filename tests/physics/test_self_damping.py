@@ -361,16 +361,21 @@ def _via(function, *args):
 
 def test_warnings_point_at_the_users_line_and_the_laboratory_span_edge():
     import inspect
+    import os
+
+    # under mutmut each function is called through a trampoline (one more frame): the lines
+    # are checked in the plain suite only
+    plain = "MUTANT_UNDER_TEST" not in os.environ
 
     other = dataclasses.replace(DRAKE, diameter_m=0.0216, mass_per_length_kg_m=0.975)
     with pytest.warns(SelfDampingWarning) as rec:
         line = inspect.currentframe().f_lineno + 1
         self_damping_law("thesis-eq-2.8", other)
-    assert (rec[0].filename, rec[0].lineno) == (__file__, line)
+    assert not plain or (rec[0].filename, rec[0].lineno) == (__file__, line)
     with pytest.warns(SelfDampingWarning) as rec:
         line = inspect.currentframe().f_lineno + 1
         _via(warn_if_laboratory_law, ThesisSelfDamping(), 60.5)
-    assert (rec[0].filename, rec[0].lineno) == (__file__, line)
+    assert not plain or (rec[0].filename, rec[0].lineno) == (__file__, line)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warn_if_laboratory_law(ThesisSelfDamping(), 60.0)  # "over 60 m": 60 m itself is not
