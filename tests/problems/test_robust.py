@@ -199,3 +199,54 @@ def test_robust_placement_with_a_free_damper_count_end_to_end(tmp_path, minimise
     recs = load_records(out)
     assert len(recs) == 2 and all(r["status"] == "done" for r in recs.values()), [
         r.get("error") for r in recs.values()]
+
+
+def test_bound_first_settles_only_layouts_already_over_the_limit(monkeypatch):
+    """Scenarios one after the other with a robust limit: a layout whose worst value so far
+    is over the limit is not evaluated further (its robust value a lower bound over the
+    limit, flagged); every other layout's values are exactly those of the full evaluation,
+    and fewer layouts are solved."""
+    import sbopt.problems.robust as robust
+
+    p = problem(objectives=(WORST,))
+    lay = random_layouts(p, 12)
+    unc = Uncertainty((("speed_min", (0.95, 0.99)), ("tension_percent_rts", (18.0, 22.0))),
+                      position_tolerance_m=0.01)
+    full = evaluate_robust(p, lay, unc, (f"robust_{WORST}",))
+    limit = float(np.median(full[WORST]))  # about half the layouts nominally over it
+    solved = []
+    real = robust.evaluate_nominal
+    monkeypatch.setattr(robust, "evaluate_nominal",
+                        lambda prob, ls, names: solved.append(ls.size) or real(prob, ls, names))
+    part = evaluate_robust(p, lay, unc, (f"robust_{WORST}",), settle={WORST: limit})
+    exact = part["robust_bound"] == 0.0
+    assert exact.any() and (~exact).any()
+    for key in (WORST, f"robust_{WORST}", f"spread_{WORST}", f"worst_scenario_{WORST}"):
+        np.testing.assert_array_equal(part[key][exact], full[key][exact])
+    settled = ~exact
+    assert np.all(full[f"robust_{WORST}"][settled] > limit)
+    assert np.all(part[f"robust_{WORST}"][settled] > limit)
+    assert np.all(part[f"robust_{WORST}"][settled] <= full[f"robust_{WORST}"][settled])
+    n_shift, n_scen = 5, 1 + 4
+    assert sum(solved) < 12 * (1 + n_shift * n_scen)  # the full evaluation's count
+    # a percentile is never bounded from part of the scenarios
+    pct = evaluate_robust(p, lay, dataclasses.replace(unc, percentile=90.0),
+                          (f"robust_{WORST}",), settle={WORST: limit})
+    assert "robust_bound" not in pct
+
+
+def test_bound_first_in_the_search_leaves_the_front_exact(tmp_path):
+    """A robust-constrained NSGA-II search with and without bound_first: the fronts' values
+    are exact full evaluations (the front is evaluated again without bounds)."""
+    p = problem(objectives=(WORST, f"robust_{WORST}"))
+    unc = Uncertainty((("tension_percent_rts", (18.0, 22.0)),), position_tolerance_m=0.01)
+    p = dataclasses.replace(p, uncertainty=unc, constraints=((f"robust_{WORST}", 200.0),))
+    res = run_nsga2(p, SolverSettings(population=8, generations=3, seed=2, bound_first=True))
+    again = evaluate_layouts(p, Layouts(*[np.asarray(x) for x in (
+        [[d[f"a{i}"] for i in range(p.design.count_range[1])] for d in res.designs],
+        [[d[f"b{i}"] for i in range(p.design.count_range[1])] for d in res.designs],
+        [[d.get(f"fa{i}", 0) for i in range(p.design.count_range[1])] for d in res.designs],
+        [[d.get(f"fb{i}", 0) for i in range(p.design.count_range[1])] for d in res.designs])]))
+    np.testing.assert_allclose(res.metrics[f"robust_{WORST}"], again[f"robust_{WORST}"],
+                               rtol=1e-12)
+    assert "robust_bound" not in res.metrics
