@@ -197,6 +197,14 @@ ACCEPTED = [
      "n_grid=401", "a finer search grid: the same root"),
     ("sbopt/physics/ebm.py", "fields=True, n_grid=400)", "fields=True, ",
      "a finer search grid: the same root"),
+    ("sbopt/physics/ebm.py", "cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)", "(h[:, 1:] <= 1)",
+     "the largest + to - change is also a change from + to below 1 W, and the last one; a "
+     "drop below 1 W with no root after it ends at the curve's end, where the row saturates"),
+    ("sbopt/physics/ebm.py", "near_x0 = d.position_m <= 0.5 * span.length_m",
+     "near_x0 = d.position_m < 0.5 * span.length_m",
+     "a damper exactly at mid-span: either end's convention is valid"),
+    ("sbopt/physics/ebm.py", "above[..., -1] = False", "above[..., -1] = None",
+     "None stored in a boolean array is False"),
     ("sbopt/physics/ebm.py", "q = np.zeros((f.size, nd, 2), dtype=complex)",
      "q = np.zeros((f.size, nd, 2), ", "the one-way EBM's clamp motions come from the undamped "
      "(real) standing wave: a real array holds them exactly"),
@@ -285,6 +293,9 @@ KNOWN = [
      "a grid point exactly on the balance (h = 0 W): probability zero for computed powers"),
     ("sbopt/physics/ebm.py", "cross = (h[:, :-1] > 0) & (h[:, 1:] <= 0)", "(h[:, 1:] < 0)",
      "a grid point exactly on the balance (h = 0 W): probability zero for computed powers"),
+    ("sbopt/physics/self_damping.py", '"; the likely slip is the unit system: " + ", ".join(hints)',
+     '"XX, XX".join(hints)', "the separator between two hints: a k that two other unit "
+     "systems would both make plausible is not in the tests (one system rescues each slip)"),
     ("sbopt/physics/ebm.py", "pos = hx > 0", "pos = hx >= 0",
      "a polishing point exactly on the root: probability zero"),
     ("sbopt/physics/ebm.py", "ends = ms.conductor_shape([0.0, span.length_m], 1) * np.array([1.0, -1.0])",
@@ -295,6 +306,10 @@ KNOWN = [
      "left = ms.conductor_shape([x + 1e-7], 2)[:, 0]", "the curvature just left of a damper "
      "clamp: equal to the right for a translational damper (the two-way tests' dashpots); only "
      "a clamp moment makes the sides differ"),
+    ("sbopt/physics/ebm.py", "above[..., -1] = False", "above[..., +1] = False",
+     "clearing the grid's second point instead of its last: it only moves a root found between "
+     "the grid's first points, at about 1e-6 y_max (nanometres, no vibration worth the name); "
+     "saturated rows return y_max either way"),
     ("sbopt/physics/ebm.py", "top = h[:, -1] > 0", "top = h[:, -1] >= 0",
      "the wind exactly equal to the losses at the curve's end: probability zero"),
     ("sbopt/physics/ebm.py", "above = g[None, :, :] > cd[..., None]", ">= cd",

@@ -222,8 +222,9 @@ def test_balances_saturate_at_the_curve_end_and_find_sub_watt_roots(solver):
     (no vibration). Row by row, and for the tabulated balance with c_d = 0."""
     from sbopt.physics.ebm import balance_from_table
 
-    r = np.array([1.0, 3.0, 1.2, 1e-7, 100.0])
-    want = np.array([0.5, 1.0, 0.6, 0.0, 1.0])  # r = 100: the net power still rising at 1 m
+    r = np.array([1.0, 3.0, 1.2, 1e-7, 100.0, 1.96])
+    # r = 100: the net power still rising at 1 m; r = 1.96: the root in the grid's last step
+    want = np.array([0.5, 1.0, 0.6, 0.0, 1.0, 0.98])
     if solver == "bisection":
         got = balance_amplitude(lambda y: 0.5 * y, lambda y: y**2 / r[:, None],
                                 np.ones(r.size))
