@@ -229,6 +229,12 @@ ACCEPTED = [
     ("sbopt/physics/ebm.py", "lay = layout(span, (0.381966 * span.length_m,))",
      "lay = layout(span, (0.381966 / span.length_m,))", "any interior node of a bare span: "
      "where it lies does not change the span"),
+    ("sbopt/physics/ebm_coupled.py", "np.asarray(blocks).reshape(rows, -1, 2, 2)",
+     "np.asarray(blocks).reshape(-1, 2, 2)", "newton_pass reshapes the blocks to (rows, -1, 2, "
+     "2) itself"),
+    ("sbopt/physics/ebm_coupled.py", "strain = _strain.clamp_strain(strain_method, conductor, t, f[..., None],",
+     "strain = _strain.clamp_strain(strain_method, conductor, t, None,", "the slope-based "
+     "strains (outer wire, solid beam, Poffenberger-Swart) do not use the frequency"),
     ("sbopt/physics/ebm_coupled.py", "for dof in (1, 2 * n - 1):", "for dof in (1, 2 * n - 2):",
      "the last node's displacement is held, so its index is -1: the last free dof, which is "
      "the rotation 2n-1 itself"),
@@ -284,6 +290,13 @@ ACCEPTED = [
      "on these 2-D arrays axis +1 is axis -1"),
     ("sbopt/physics/ebm.py", "axis=-1),", "axis=+1),",
      "on these 2-D arrays axis +1 is axis -1"),
+    ("sbopt/physics/wind_power.py", "y = np.where(x < px[0], py[0] + slope0 * (x - px[0]), y)",
+     "np.where(x < px[1]", "on the first segment the extrapolation's line is the "
+     "interpolation's: the same power"),
+    ("sbopt/physics/wind_power.py", "np.where(x < px[0]", "np.where(x <= px[0]",
+     "at the curve's first point both branches give its value"),
+    ("sbopt/physics/wind_power.py", "np.where(x > px[-1]", "np.where(x >= px[-1]",
+     "at the curve's last point both branches give its value"),
 ]
 """Survivors judged equivalent, each with the reason (the README lists them)."""
 
@@ -342,13 +355,17 @@ KNOWN = [
      "the side of the second start where the first failed: a heuristic (the neighbouring bare "
      "resonance below or above); on the tested spans either side converges to the same "
      "nearest root"),
+    ("sbopt/physics/ebm_coupled.py", "dist = np.where(np.isfinite(extra), np.abs(extra), np.inf)",
+     "dist = np.where(", "the extra starts of a row whose first starts were all lost: no "
+     "tested span loses one (if all four extra starts fail too, a NonConvergenceError names "
+     "the rows)"),
+    ("sbopt/physics/ebm_coupled.py", "mu_x = np.take_along_axis(extra, pick[None], 0)[0]",
+     "mu_x = np.take_along_axis(", "the extra starts of a row whose first starts were all "
+     "lost: no tested span loses one (if all four extra starts fail too, a "
+     "NonConvergenceError names the rows)"),
     ("sbopt/service/security.py", "own = f\"{scheme}://{headers.get('host', '').lower()}\"",
      "headers.get('host', 'XXXX')", "a request without a Host header whose Origin is "
      "'scheme://xxxx': browsers always send Host, so no browser request is judged otherwise"),
-    ("sbopt/physics/wind_power.py", "np.where(x < px[0]", "np.where(x <= px[0]",
-     "at the curve's first point both branches give its value"),
-    ("sbopt/physics/wind_power.py", "np.where(x > px[-1]", "np.where(x >= px[-1]",
-     "at the curve's last point both branches give its value"),
 ]
 """Survivors that are not equivalent but accepted, each with the reason: they stay in the
 score's denominator and are listed (the README lists the reasons)."""

@@ -145,3 +145,20 @@ def test_curve_lookup_and_its_errors():
     with pytest.raises(ValueError, match=r"^a turbulence intensity applies to the CIGRE curve "
                                          r"only$"):
         curve("rawlins-1983", 0.11)
+
+
+def test_tabulated_curves_interpolate_log_log_inside_every_segment():
+    """Between two tabulated points the reduced power is the log-log interpolation: at their
+    geometric mean amplitude it is the geometric mean of their powers (the first and the last
+    segment too, where the extrapolations begin)."""
+    import math
+
+    from sbopt.physics.wind_power import CURVES, TabulatedCurve
+
+    tabulated = [c for c in CURVES.values() if isinstance(c, TabulatedCurve)]
+    assert tabulated
+    for c in tabulated:
+        pts = c.points
+        for (x0, y0), (x1, y1) in zip(pts[:-1], pts[1:]):
+            got = float(c.reduced(math.sqrt(x0 * x1)))
+            assert got == pytest.approx(math.sqrt(y0 * y1), rel=1e-12), (c.name, x0)

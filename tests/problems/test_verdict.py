@@ -212,6 +212,15 @@ def test_power_split_against_the_span_models_own_balance_and_no_verdict_when_for
     assert v["self_damping_over_damper_power"][0] == pytest.approx(want, rel=2e-2)
     forced = dataclasses.replace(p, excitation=dataclasses.replace(p.excitation, kind="point"))
     assert layout_verdict(forced, lay) is None
+    # a damper near the clamp takes well under a watt: the ratio is still stated
+    near = Layouts(np.array([[0.6]]), np.zeros((1, 0)), np.zeros((1, 1), np.int64),
+                   np.zeros((1, 0), np.int64))
+    v = layout_verdict(p, near)
+    span = p.span.with_dampers([dataclasses.replace(p.damper, position_m=0.6)])
+    r = ebm_coupled(span, v["governing_frequency_hz"], cur, p.excitation.damping)
+    assert 0.0 < r.damper_power_w[0].sum() < 1.0
+    assert v["self_damping_over_damper_power"][0] == pytest.approx(
+        r.self_damping_w[0] / r.damper_power_w[0].sum(), rel=2e-2)
 
 
 def test_the_verdict_is_the_nominal_spans_even_with_an_uncertainty_set():
