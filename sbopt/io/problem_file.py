@@ -583,7 +583,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
 
     s = r.table(data, "solver", "", required=False)
     r.keys(s, "solver.", {"algorithm", "population", "generations", "seed", "starts", "ftol",
-                          "maxiter", "objective", "aggregate_error", "bound_first"})
+                          "maxiter", "objective", "aggregate_error"})
     s0 = SolverSettings()
     algorithm = r.string(s, "algorithm", "solver.", choices=("nsga2", "slsqp")) or "nsga2"
     objective = r.string(s, "objective", "solver.")
@@ -601,8 +601,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
         r.number(s, "ftol", "solver.", "(dimensionless)", required=False, default=s0.ftol),
         _int(r, s, "maxiter", "solver.", s0.maxiter), objective,
         r.number(s, "aggregate_error", "solver.", "(dimensionless)", required=False,
-                 default=s0.aggregate_error),
-        _bool(r, s, "bound_first", "solver.", s0.bound_first))
+                 default=s0.aggregate_error))
     dt = r.table(data, "decision", "", required=False)
     r.keys(dt, "decision.", {"rule", "installation_tolerance", "tie_margin", "tb273",
                              "plateau", "common_distance", "tension_band"})

@@ -89,9 +89,8 @@ def _take(lay: Layouts, sel) -> Layouts:
 
 
 def evaluate_designs(problem: PlacementProblem, designs, parallel=None, n_chunks: int = 1,
-                     batch_size: int = 64, bound_first: bool = False) -> Evaluation:
+                     batch_size: int = 64) -> Evaluation:
     """Evaluate designs (dicts) in batches; ``parallel`` is a ``joblib.Parallel`` or None.
-    bound_first: see :func:`sbopt.problems.evaluate.evaluate_layouts` (the search's option).
 
     Constraint columns: each ``[constraints]`` entry as ``metric - limit``, then the geometric
     one (arms past a support, spacing) in metres.
@@ -103,12 +102,11 @@ def evaluate_designs(problem: PlacementProblem, designs, parallel=None, n_chunks
         for start in range(0, idx.size, size):
             tasks.append((idx[start:start + size], _take(lay, slice(start, start + size))))
     if parallel is None:
-        results = [evaluate_layouts(problem, lay, bound_first=bound_first) for _, lay in tasks]
+        results = [evaluate_layouts(problem, lay) for _, lay in tasks]
     else:
         from joblib import delayed
 
-        results = parallel(delayed(evaluate_layouts)(problem, lay, bound_first=bound_first)
-                           for _, lay in tasks)
+        results = parallel(delayed(evaluate_layouts)(problem, lay) for _, lay in tasks)
     metrics: dict[str, np.ndarray] = {}
     for (idx, _), res in zip(tasks, results):
         for key, val in res.items():

@@ -13,16 +13,12 @@ __all__ = ["evaluate_layouts", "ebm_input_band"]
 
 
 def evaluate_layouts(problem: PlacementProblem, layouts: Layouts, metrics=None,
-                     grid_hz=None, refine: bool = True,
-                     bound_first: bool = False) -> dict[str, np.ndarray]:
+                     grid_hz=None, refine: bool = True) -> dict[str, np.ndarray]:
     """Band metrics ``(B,)`` of a batch of layouts, plus ``geometry_violation_m``.
 
     metrics: names to compute (default: objectives and constraints); ``robust_*`` and
     ``spread_*`` names need the problem's uncertainty set. grid_hz: frequency grid (default
     :meth:`PlacementProblem.frequency_grid_hz`). refine: refine resonance peaks.
-    bound_first: robust constraints settle a layout that breaks them before every scenario is
-    evaluated (its robust values are then lower bounds above the limit, ``robust_bound`` 1.0;
-    :func:`sbopt.problems.robust.evaluate_robust`).
     Raises NaNObjectiveError on a non-finite result.
     """
     if metrics is None:
@@ -34,9 +30,7 @@ def evaluate_layouts(problem: PlacementProblem, layouts: Layouts, metrics=None,
         raise ValueError("robust_/spread_ metrics need an [uncertainty] table")
     if grid_hz is not None or not refine:
         raise ValueError("robust metrics use each scenario's own refined grid")
-    settle = {n[len("robust_"):]: limit for n, limit in problem.constraints
-              if n.startswith("robust_")} if bound_first else None
-    out = evaluate_robust(problem, layouts, problem.uncertainty, metrics, settle)
+    out = evaluate_robust(problem, layouts, problem.uncertainty, metrics)
     if "damper_count" in metrics:
         out["damper_count"] = np.full(layouts.size, float(
             layouts.end_a_m.shape[1] + layouts.end_b_m.shape[1]))

@@ -136,64 +136,39 @@ def split_robust_metrics(names):
     return tuple(dict.fromkeys(nominal + base)), robust
 
 
-def _rows(lay: Layouts, rows) -> Layouts:
-    return Layouts(*(getattr(lay, k)[rows] for k in ("end_a_m", "end_b_m", "flip_a", "flip_b")))
-
-
-def evaluate_robust(problem: PlacementProblem, layouts: Layouts, unc: Uncertainty, metrics,
-                    settle: dict[str, float] | None = None):
+def evaluate_robust(problem: PlacementProblem, layouts: Layouts, unc: Uncertainty, metrics):
     """Nominal metrics plus ``robust_*`` and ``spread_*`` ones, arrays ``(B,)``.
 
     Also ``fragile`` (1.0 where any spread exceeds the fragility threshold) and
     ``worst_scenario_<metric>`` (index into :func:`scenarios`).
-
-    settle: ``{metric: limit}`` of robust constraints (``robust_<metric> <= limit``, in the
-    metric's unit): bound first, then evaluate. The scenarios are taken one after the other;
-    a layout whose worst value so far already exceeds a limit violates it whatever the
-    remaining scenarios give, so they are not evaluated for it: its robust values are then
-    lower bounds (``robust_bound`` 1.0), above the limit. The search uses this (an infeasible
-    candidate's exact worst case is not needed); a recommendation's values are always exact.
     """
     base_names, _ = split_robust_metrics(metrics)
     base_names = tuple(n for n in base_names if n != "damper_count")
-    settle = {n: float(v) for n, v in (settle or {}).items() if n in base_names
-              and unc.percentile is None}  # a percentile has no bound from a part
     nominal = evaluate_nominal(problem, layouts, base_names)
     shifts = _shifts(layouts, unc.position_tolerance_m)
-    b, n_shift = layouts.size, len(shifts)
+    b = layouts.size
     stacked = Layouts(*(np.concatenate([getattr(x, k) for x in shifts])
                         for k in ("end_a_m", "end_b_m", "flip_a", "flip_b")))
-    cases = scenarios(unc)
-    v_all = {n: np.full((len(cases) * n_shift, b), -np.inf) for n in base_names}
-    worst = {n: np.full(b, -np.inf) for n in base_names}
-    active = np.ones(b, dtype=bool)
-    for i, change in enumerate(cases):
-        rows = np.flatnonzero(active) if i else np.arange(b)
-        if rows.size == 0:
-            break
-        # every shift of every (still open) layout in one batched solve
-        take = (np.arange(n_shift)[:, None] * b + rows[None, :]).ravel()
-        if change:
-            res = evaluate_nominal(scenario_problem(problem, change), _rows(stacked, take),
-                                   base_names)
-        elif n_shift > 1:
-            rest = evaluate_nominal(problem, _rows(stacked, take[rows.size:]), base_names)
-            res = {n: np.concatenate([nominal[n][rows], rest[n]]) for n in base_names}
+    stacks = {n: [] for n in base_names}
+    which = []
+    for i, change in enumerate(scenarios(unc)):
+        if change:  # every shift of every layout in one batched solve
+            res = evaluate_nominal(scenario_problem(problem, change), stacked, base_names)
+        elif len(shifts) > 1:
+            tail = Layouts(*(getattr(stacked, k)[b:] for k in ("end_a_m", "end_b_m", "flip_a",
+                                                                "flip_b")))
+            rest = evaluate_nominal(problem, tail, base_names)
+            res = {n: np.concatenate([nominal[n], rest[n]]) for n in base_names}
         else:
-            res = {n: nominal[n][rows] for n in base_names}
+            res = nominal
         for n in base_names:
-            block = res[n].reshape(n_shift, rows.size)
-            v_all[n][i * n_shift:(i + 1) * n_shift, rows] = block
-            worst[n][rows] = np.maximum(worst[n][rows], block.max(axis=0))
-        for n, limit in settle.items():
-            active &= ~(worst[n] > limit)
+            stacks[n].extend(res[n].reshape(len(shifts), b))
+        which.extend([i] * len(shifts))
     out = dict(nominal)
-    which = np.repeat(np.arange(len(cases)), n_shift)
+    which = np.asarray(which)
     fragile = np.zeros(layouts.size, dtype=bool)
-    if settle:
-        out["robust_bound"] = (~active).astype(float)
     for n in base_names:
-        v = v_all[n]  # (S, B); -inf where a settled layout was not evaluated
+        v = np.stack(stacks[n])  # (S, B)
         if unc.percentile is None:
             robust = v.max(axis=0)
         else:

@@ -35,7 +35,7 @@ def _clean(design: dict) -> dict:
 class _PymooAdapter(Problem):
     """pymoo's view of a placement problem (solver side; the problem itself holds no runner)."""
 
-    def __init__(self, problem: PlacementProblem, parallel=None, n_chunks=1, bound_first=False):
+    def __init__(self, problem: PlacementProblem, parallel=None, n_chunks=1):
         spec = {}
         for v in variables(problem):
             if v.kind == "real":
@@ -47,13 +47,11 @@ class _PymooAdapter(Problem):
         super().__init__(vars=spec, n_obj=len(problem.objectives),
                          n_ieq_constr=len(problem.constraints) + 1)
         self.problem, self.parallel, self.n_chunks = problem, parallel, n_chunks
-        self.bound_first = bound_first
         self.n_layouts = 0
 
     def _evaluate(self, X, out, *args, **kwargs):
         designs = [_clean(x) for x in X]
-        ev = evaluate_designs(self.problem, designs, self.parallel, self.n_chunks,
-                              bound_first=self.bound_first)
+        ev = evaluate_designs(self.problem, designs, self.parallel, self.n_chunks)
         self.n_layouts += len(designs)
         out["F"] = ev.objectives
         out["G"] = ev.constraints
@@ -125,7 +123,7 @@ def run_nsga2(problem: PlacementProblem, settings: SolverSettings, parallel=None
     """
     from pymoo.core.population import Population
 
-    adapter = _PymooAdapter(problem, parallel, n_chunks, settings.bound_first)
+    adapter = _PymooAdapter(problem, parallel, n_chunks)
     dup = MixedVariableDuplicateElimination()
     sampling = MixedVariableSampling()
     if seed_with_rules:

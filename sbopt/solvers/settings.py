@@ -12,11 +12,7 @@ class SolverSettings:
     """algorithm: "nsga2" or "slsqp". population / generations: NSGA-II sizes. seed: random
     seed (NSGA-II, and the SLSQP start points). starts: SLSQP starts per discrete choice.
     ftol / maxiter: SLSQP. objective: the SLSQP objective (default the problem's first).
-    aggregate_error: bound on the relative error of SLSQP's smooth worst-case aggregate.
-    bound_first: NSGA-II with robust constraints takes a candidate's scenarios one after the
-    other and stops once its worst case so far breaks a limit (it is infeasible whatever the
-    rest give; :func:`sbopt.problems.robust.evaluate_robust`); the front is evaluated
-    exactly."""
+    aggregate_error: bound on the relative error of SLSQP's smooth worst-case aggregate."""
 
     algorithm: str = "nsga2"
     population: int = 100
@@ -27,7 +23,6 @@ class SolverSettings:
     maxiter: int = 100
     objective: str | None = None
     aggregate_error: float = 0.01
-    bound_first: bool = True
 
 
 @dataclass(frozen=True)
