@@ -51,7 +51,7 @@ def line_lengths(n: int, seed: int = 7) -> np.ndarray:
 
 
 def write_line(folder: Path, n_spans: int, sample: int, population: int,
-               generations: int) -> Path:
+               generations: int, temperature_c: float = -5.0) -> Path:
     """The synthetic line's base problem, span list (the sample) and sweep file in folder;
     returns the sweep file. The sample: spans picked evenly over the sorted lengths."""
     text = BASE.read_text()
@@ -71,7 +71,8 @@ def write_line(folder: Path, n_spans: int, sample: int, population: int,
     picked = sorted(order[np.linspace(0, n_spans - 1, min(sample, n_spans)).round().astype(int)])
     rows = ["span_id,length_m,temperature_c,terrain,from_tower,to_tower"]
     for i in picked:
-        rows.append(f"S{i + 1:03d},{lengths[i]:.1f},-5,{1 + (i // 20) % 2},T{i + 1},T{i + 2}")
+        rows.append(f"S{i + 1:03d},{lengths[i]:.1f},{temperature_c:g},{1 + (i // 20) % 2},"
+                    f"T{i + 1},T{i + 2}")
     (folder / "line-spans.csv").write_text("\n".join(rows) + "\n")
     ruling = float(np.sqrt(np.sum(lengths**3) / np.sum(lengths)))
     (folder / "line-sweep.toml").write_text(
@@ -133,6 +134,8 @@ def main(argv=None):
                     help="also on a local Dask cluster of --jobs single-threaded workers")
     ap.add_argument("--population", type=int, default=40)
     ap.add_argument("--generations", type=int, default=25)
+    ap.add_argument("--temperature", type=float, default=-5.0,
+                    help="deg C of every span (default -5: TB 273's coldest-month mean)")
     ap.add_argument("--baseline", help="a git revision to time against, in the same run")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--child-json", help=argparse.SUPPRESS)
@@ -142,9 +145,12 @@ def main(argv=None):
         if args.child_json:  # one serial run for --baseline: seconds and decisions as JSON
             sweep = Path(args.child_json)
             seconds, records = run(sweep, tmp / "run", n_jobs=1)
-            print(json.dumps({"seconds": seconds, "decisions": decisions(records)}))
+            print(json.dumps({"seconds": seconds, "decisions": decisions(records),
+                              "evaluations": sum(r.get("n_evaluations", 0)
+                                                 for r in records.values())}))
             return 0
-        sweep = write_line(tmp, args.spans, args.sample, args.population, args.generations)
+        sweep = write_line(tmp, args.spans, args.sample, args.population, args.generations,
+                           args.temperature)
         n = args.sample
         print(f"synthetic line: {args.spans} spans of 250-450 m (Drake, -5 deg C on the ruling "
               f"span, terrain 1/2, barry-4r, coupled EBM, 0-3 per end, robust set of "
@@ -171,6 +177,10 @@ def main(argv=None):
               f"process-s per span; {args.spans} spans: {total / 3600:.2f} h on {args.jobs} "
               f"processes (target 1 h)")
         print(f"peak RSS: main {own:.0f} MB, largest worker {kids:.0f} MB (limit 2048 MB)")
+        for sid, (per_end, dists) in sorted(decisions(records).items()):
+            print(f"  {sid}: {per_end} per end at {dists} m")
+        print(f"  layouts evaluated in the searches: "
+              f"{sum(r.get('n_evaluations', 0) for r in records.values())}")
         if failed:
             print(f"FAILED cases: {', '.join(failed)}")
         if args.dask:

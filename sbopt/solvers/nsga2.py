@@ -32,6 +32,16 @@ def _clean(design: dict) -> dict:
     return out
 
 
+def layout_key(problem: PlacementProblem, design: dict) -> tuple:
+    """What a design installs: its damper count and the positions and flips of the dampers
+    in use (the variables of unused dampers do not change the layout)."""
+    n_max = problem.design.count_range[1]
+    n = int(design.get("n", n_max))
+    ends = ("s",) if problem.design.arrangement == "symmetric" else ("a", "b")
+    return (n,) + tuple((float(design[f"{e}{i}"]), int(design.get(f"f{e}{i}", 0)))
+                        for e in ends for i in range(n))
+
+
 class _PymooAdapter(Problem):
     """pymoo's view of a placement problem (solver side; the problem itself holds no runner)."""
 
@@ -48,13 +58,23 @@ class _PymooAdapter(Problem):
                          n_ieq_constr=len(problem.constraints) + 1)
         self.problem, self.parallel, self.n_chunks = problem, parallel, n_chunks
         self.n_layouts = 0
+        self._seen: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # this run's layouts
 
     def _evaluate(self, X, out, *args, **kwargs):
         designs = [_clean(x) for x in X]
-        ev = evaluate_designs(self.problem, designs, self.parallel, self.n_chunks)
-        self.n_layouts += len(designs)
-        out["F"] = ev.objectives
-        out["G"] = ev.constraints
+        keys = [layout_key(self.problem, d) for d in designs]
+        todo = {}
+        for k, d in zip(keys, designs):  # a layout already evaluated in this run is reused
+            if k not in self._seen and k not in todo:
+                todo[k] = d
+        if todo:
+            ev = evaluate_designs(self.problem, list(todo.values()), self.parallel,
+                                  self.n_chunks)
+            for j, k in enumerate(todo):
+                self._seen[k] = (ev.objectives[j], ev.constraints[j])
+        self.n_layouts += len(todo)
+        out["F"] = np.array([self._seen[k][0] for k in keys])
+        out["G"] = np.array([self._seen[k][1] for k in keys])
 
 
 class _History(Callback):

@@ -75,3 +75,37 @@ def test_mixed_integer_damper_count():
     res = run_nsga2(p, SolverSettings(population=24, generations=10, seed=4))
     counts = set(res.metrics["damper_count"])
     assert counts <= {2.0, 4.0} and 2.0 in counts
+
+
+def test_a_layout_is_evaluated_once_per_run(monkeypatch):
+    """Designs that install the same dampers (they differ only in the variables of dampers not
+    in use, e.g. every bare-span design) are one layout: evaluated once in a run, each given
+    that evaluation."""
+    import sbopt.solvers.nsga2 as nsga2
+
+    p = problem(objectives=("max_clamp_strain_microstrain", "damper_count"),
+                design=Design(dampers_per_end=(0, 2), min_spacing_m=0.1))
+    base = {"a0": 1.0, "a1": 2.0, "b0": 1.5, "b1": 2.5, "fa0": 0, "fa1": 1, "fb0": 1, "fb1": 0}
+    bare1, bare2 = dict(base, n=0), dict(base, n=0, a0=3.0, fb1=1)
+    one1, one2 = dict(base, n=1), dict(base, n=1, a1=3.1, fa1=0)  # differ in damper 2 only
+    two = dict(base, n=2)
+    assert nsga2.layout_key(p, bare1) == nsga2.layout_key(p, bare2) == (0,)
+    assert nsga2.layout_key(p, one1) == nsga2.layout_key(p, one2)
+    assert nsga2.layout_key(p, one1) != nsga2.layout_key(p, two)
+    assert nsga2.layout_key(p, one1) != nsga2.layout_key(p, dict(one1, fa0=1))
+    seen = []
+    real = nsga2.evaluate_designs
+    monkeypatch.setattr(nsga2, "evaluate_designs",
+                        lambda prob, ds, *a, **k: seen.append(len(ds)) or real(prob, ds, *a, **k))
+    adapter = nsga2._PymooAdapter(p)
+    out = {}
+    adapter._evaluate([bare1, one1, bare2, one2, two], out)
+    assert seen == [3] and adapter.n_layouts == 3
+    f = out["F"]
+    assert np.array_equal(f[0], f[2]) and np.array_equal(f[1], f[3])
+    assert list(f[:, 1]) == [0.0, 2.0, 0.0, 2.0, 4.0]
+    again = {}
+    adapter._evaluate([two, bare2], again)  # both seen before: nothing evaluated
+    assert seen == [3] and np.array_equal(again["F"], f[[4, 0]])
+    direct = real(p, [one2]).objectives[0]
+    np.testing.assert_array_equal(f[3], direct)
