@@ -9,14 +9,16 @@ categories 1 and 2 alternating by section, the catalogue 4R damper (barry-4r), t
 coupled EBM, 0-3 dampers per end, the uncertainty set of the shipped robust problem
 (problems/thesis-test-span-robust.toml: 11 scenarios, each at 5 installation shifts), the
 objectives the damper count and the worst clamp strain over that set, constrained to 150
-microstrain zero-to-peak, NSGA-II 40 x 25 (the shipped line's base problem,
+microstrain zero-to-peak (``--robust front``: the nominal strain, the set applied to the
+front and the rules only), NSGA-II 40 x 25 (the shipped line's base problem,
 problems/line-drake-base.toml, with those changes).
 
 Only ``--sample`` spans (default 6, spread over the length range) are run; the total is the
 sample's mean cost per span times N, divided over the processes (the cases are independent and
 started largest first). ``--baseline REF`` runs the same sample serially with this tree and
-with REF (exported by git archive), alternately, and prints both and their ratio, and whether
-the recommendations agree (the same dampers per end, distances within the decision tolerance).
+with REF (exported by git archive), alternately (``--smooth`` for a revision before issue 29, which
+reads no terrain turbulence), and prints both and their ratio, and whether the
+recommendations agree (the same dampers per end, distances within the decision tolerance).
 
 Usage: python scripts/benchmark_line.py [--spans 300] [--sample 6] [--jobs 2] [--dask]
        python scripts/benchmark_line.py --baseline REF [--sample 2] [--repeat 1]
@@ -51,17 +53,27 @@ def line_lengths(n: int, seed: int = 7) -> np.ndarray:
 
 
 def write_line(folder: Path, n_spans: int, sample: int, population: int,
-               generations: int, temperature_c: float = -5.0) -> Path:
+               generations: int, temperature_c: float = -5.0, robust: str = "search",
+               smooth: bool = False) -> Path:
     """The synthetic line's base problem, span list (the sample) and sweep file in folder;
-    returns the sweep file. The sample: spans picked evenly over the sorted lengths."""
+    returns the sweep file. The sample: spans picked evenly over the sorted lengths. robust:
+    "search" (every candidate's worst case over the set is the objective and the constrained
+    value) or "front" (the search is nominal; the front's layouts and the rules are evaluated
+    over the set and the recommendation takes robust margins). smooth: without the terrain's
+    turbulence (older revisions, for --baseline, read only that)."""
     text = BASE.read_text()
-    robust = ROBUST.read_text()
-    unc = robust[robust.index("[uncertainty]"):robust.index("[solver]")]
+    if smooth:
+        text = "\n".join(line for line in text.splitlines()
+                         if not line.startswith('turbulence_intensity = "terrain"')) + "\n"
+    robust_text = ROBUST.read_text()
+    unc = robust_text[robust_text.index("[uncertainty]"):robust_text.index("[solver]")]
+    metric = "robust_max_clamp_strain_microstrain" if robust == "search" else \
+        "max_clamp_strain_microstrain"
     body = text[:text.index("[objectives]")] + (
         "[objectives]\n"
-        'minimise = ["damper_count", "robust_max_clamp_strain_microstrain"]\n'
+        f'minimise = ["damper_count", "{metric}"]\n'
         'strain_method = "outer-wire"\nstrain_convention = "zero-to-peak"\n\n'
-        "[constraints]\nrobust_max_clamp_strain_microstrain = 150.0\n\n")
+        f"[constraints]\n{metric} = 150.0\n\n")
     base = body + unc + (
         f'[solver]\nalgorithm = "nsga2"\npopulation = {population}\n'
         f"generations = {generations}\nseed = 1\n")
@@ -82,10 +94,35 @@ def write_line(folder: Path, n_spans: int, sample: int, population: int,
     return folder / "line-sweep.toml"
 
 
+def _descendants(pid: int) -> list[int]:
+    kids = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        kids.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    out, todo = [], [pid]
+    while todo:
+        for k in kids.get(todo.pop(), []):
+            out.append(k)
+            todo.append(k)
+    return out
+
+
 def peak_rss_mb() -> tuple[float, float]:
-    """(this process, the largest child process) peak resident set, MB (Linux: ru_maxrss kB)."""
+    """(this process, the largest worker process) peak resident set, MB: ru_maxrss for this
+    process and the children it has waited for, VmHWM of the live ones (joblib's workers
+    stay alive between calls). Linux."""
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    for pid in _descendants(os.getpid()):
+        try:
+            for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+                if line.startswith("VmHWM:"):
+                    kids = max(kids, int(line.split()[1]) / 1024)
+        except OSError:
+            continue
     return own, kids
 
 
@@ -134,6 +171,11 @@ def main(argv=None):
                     help="also on a local Dask cluster of --jobs single-threaded workers")
     ap.add_argument("--population", type=int, default=40)
     ap.add_argument("--generations", type=int, default=25)
+    ap.add_argument("--robust", choices=("search", "front"), default="search",
+                    help="search: every candidate over the uncertainty set (default); front: "
+                         "a nominal search, the front and the rules over the set")
+    ap.add_argument("--smooth", action="store_true",
+                    help="smooth flow (for --baseline against a revision before issue 29)")
     ap.add_argument("--temperature", type=float, default=-5.0,
                     help="deg C of every span (default -5: TB 273's coldest-month mean)")
     ap.add_argument("--baseline", help="a git revision to time against, in the same run")
@@ -150,7 +192,7 @@ def main(argv=None):
                                                  for r in records.values())}))
             return 0
         sweep = write_line(tmp, args.spans, args.sample, args.population, args.generations,
-                           args.temperature)
+                           args.temperature, args.robust, args.smooth)
         n = args.sample
         print(f"synthetic line: {args.spans} spans of 250-450 m (Drake, -5 deg C on the ruling "
               f"span, terrain 1/2, barry-4r, coupled EBM, 0-3 per end, robust set of "
