@@ -169,8 +169,6 @@ ACCEPTED = [
      "np.asarray(lay.damper_nodes, ", "node indices are Python ints already: int64 either way"),
     ("sbopt/physics/ebm.py", "np.asarray(lay.damper_nodes, dtype=np.int64)",
      "np.asarray(lay.damper_nodes, ", "node indices are Python ints already: int64 either way"),
-    ("sbopt/physics/span.py", "suspension_clamp=False,", "suspension_clamp=None,",
-     "None for False in a flag the callee tests for truth (required, strict, unit, index)"),
     ("sbopt/physics/ebm_coupled.py", "b = np.zeros(shape + (n_dofs,), dtype=complex)",
      "b = np.zeros(shape + (n_dofs,), )", "the probe load is real: its dtype does not change "
      "the solves (the stiffness is complex)"),
@@ -370,21 +368,35 @@ KNOWN = [
 """Survivors that are not equivalent but accepted, each with the reason: they stay in the
 score's denominator and are listed (the README lists the reasons)."""
 
-_FLAG = re.compile(r"\b(required|strict|unit|index)=None\b")
+_FLAG = re.compile(r"\b(required|strict|unit|index|suspension_clamp)=None\b")
 
 _COERCION = re.compile(r",\s*(dtype=)?(float|None)\s*(?=\))|,\s*(?=\))")
 
 
-def accepted_reason(module: str, diff: str) -> str | None:
-    """Why a surviving mutant is equivalent, or None."""
-    minus = [l[1:] for l in diff.splitlines() if l.startswith("-")]
-    plus = [l[1:] for l in diff.splitlines() if l.startswith("+")]
-    for mod, old, new, why in ACCEPTED:
+def _lines(diff: str) -> tuple[list[str], list[str]]:
+    """(original lines, mutated lines) of a diff."""
+    return ([l[1:] for l in diff.splitlines() if l.startswith("-")],
+            [l[1:] for l in diff.splitlines() if l.startswith("+")])
+
+
+def _listed(table, module: str, minus, plus) -> str | None:
+    """The reason of the first (module, original text, mutated text, why) entry that matches."""
+    for mod, old, new, why in table:
         if mod == module and any(old in l for l in minus) and any(new in l for l in plus):
             return why
+    return None
+
+
+def accepted_reason(module: str, diff: str) -> str | None:
+    """Why a surviving mutant is equivalent, or None."""
+    minus, plus = _lines(diff)
+    why = _listed(ACCEPTED, module, minus, plus)
+    if why:
+        return why
     if (len(minus) == len(plus) == 1 and _FLAG.search(plus[0])
             and _FLAG.sub(lambda m: m.group(1) + "=False", plus[0]) == minus[0]):
-        return "None for False in a flag the callee tests for truth (required, strict, unit, index)"
+        return ("None for False in a flag the callee tests for truth (required, strict, unit, "
+                "index, suspension_clamp)")
     fingerprints = ('hashlib.sha256(json.dumps({"sweep"', '"line": [c.get("line") for c in cases]',
                     'key = json.dumps({"span_id"')
     if (module == "sbopt/io/sweep_file.py" and len(minus) == len(plus) == 1
@@ -402,12 +414,7 @@ def accepted_reason(module: str, diff: str) -> str | None:
 
 def known_reason(module: str, diff: str) -> str | None:
     """Why a surviving (not equivalent) mutant is accepted, or None (not judged yet)."""
-    minus = [l[1:] for l in diff.splitlines() if l.startswith("-")]
-    plus = [l[1:] for l in diff.splitlines() if l.startswith("+")]
-    for mod, old, new, why in KNOWN:
-        if mod == module and any(old in l for l in minus) and any(new in l for l in plus):
-            return why
-    return None
+    return _listed(KNOWN, module, *_lines(diff))
 
 
 _STATUS = re.compile(r"^\s*(\S+__mutmut_\d+):\s*(.+?)\s*$")

@@ -65,9 +65,8 @@ def test_the_f_ymax_strain_of_the_coupled_ebm_on_a_bare_span():
     """The amplitude-based strain (f y_max, Eq 2.27) of the coupled EBM equals the one-way
     EBM's on a bare span at its natural frequencies (same y0, same formula), and it is
     pi d_a sqrt(m / EI_min) f y_max by hand."""
-    import math
-
     from tests.conftest import DRAKE_STRANDED
+    from tests.physics.test_ebm import _fymax_strain
 
     span = Span(DRAKE_STRANDED, 120.0, 27840.0)
     fn = natural_frequencies_hz(span, max_frequency_hz=40.0, min_frequency_hz=8.0)
@@ -75,9 +74,7 @@ def test_the_f_ymax_strain_of_the_coupled_ebm_on_a_bare_span():
     cpl = ebm_coupled(span, fn, CURVES["cigre"], LAW, strain_method="fymax")
     assert np.all(np.isfinite(cpl.clamp_strain)) and np.all(cpl.clamp_strain > 0)
     np.testing.assert_allclose(cpl.clamp_strain, one.clamp_strain, rtol=1e-6)
-    c = DRAKE_STRANDED
-    hand = math.pi * c.outer_wire_diameter_m * np.sqrt(
-        c.mass_per_length_kg_m / c.min_bending_stiffness_n_m2) * fn * cpl.amplitude_m
+    hand = _fymax_strain(DRAKE_STRANDED, fn, cpl.amplitude_m)
     np.testing.assert_allclose(cpl.clamp_strain, np.stack([hand, hand], axis=-1), rtol=1e-6)
 
 
