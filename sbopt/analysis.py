@@ -9,13 +9,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from sbopt.physics.aeolian import strouhal_frequency_hz, wind_speed_m_s
-from sbopt.physics.dampers import DoubleBeamDamper
-from sbopt.physics.damping import DampingLaw
-from sbopt.physics.modes import modes
-from sbopt.physics.response import DistributedForce, PointForce, harmonic_response
-from sbopt.physics.span import Span, support_label
-from sbopt.physics import strain as _strain
+from sbopt.physics.wind.aeolian import strouhal_frequency_hz, wind_speed_m_s
+from sbopt.physics.span_model.dampers import DoubleBeamDamper
+from sbopt.physics.span_model.damping import DampingLaw
+from sbopt.physics.span_model.modes import modes
+from sbopt.physics.span_model.response import DistributedForce, PointForce, harmonic_response
+from sbopt.physics.span_model.span import Span, support_label
+from sbopt.physics.span_model import strain as _strain
 
 __all__ = ["spectrum_table", "mode_shape_table", "response_table", "default_band_hz",
            "assumptions"]
@@ -106,7 +106,7 @@ def mode_shape_table(span: Span, count: int | None = None,
 def bare_mode_count(span: Span, max_frequency_hz: float) -> int:
     """Number of modes of the bare span (same supports) up to max_frequency_hz (Hz); the rest
     of the span's modes are damper modes."""
-    from sbopt.physics.modes import natural_frequencies_hz
+    from sbopt.physics.span_model.modes import natural_frequencies_hz
 
     return int(natural_frequencies_hz(span.with_dampers(()),
                                       max_frequency_hz=max_frequency_hz).size)
@@ -170,20 +170,20 @@ def ebm_tables(span: Span, curves=None, laws=None, couplings=("one-way", "two-wa
     """EBM for every (curve, law, coupling): (summary, detail) tables (and, with_laws, the
     power laws used).
 
-    laws: names (:data:`sbopt.physics.self_damping.NAMED_LAWS`, default all of them, the
+    laws: names (:data:`sbopt.physics.wind.self_damping.NAMED_LAWS`, default all of them, the
     field default first) or law objects (a span file's own law, a given power law). Every
     coupling (one-way, undamped-mode two-way, exact coupled) is evaluated at the natural
     frequencies of the span with its dampers in the Strouhal band, so their amplitudes compare
     frequency by frequency. summary: the worst case per combination, with each coupling's
     worst strain over the one-way one (null with a note where the one-way EBM predicts no
     vibration); detail: one row per frequency. The thesis's laboratory law on a span of line
-    length warns (:func:`sbopt.physics.self_damping.warn_if_laboratory_law`).
+    length warns (:func:`sbopt.physics.wind.self_damping.warn_if_laboratory_law`).
     """
-    from sbopt.physics.ebm import ebm_coupled, ebm_one_way, ebm_two_way
-    from sbopt.physics.modes import natural_frequencies_hz
-    from sbopt.physics.self_damping import (FIELD_DEFAULT_LAW, NAMED_LAWS, as_power_law,
+    from sbopt.physics.wind.ebm import ebm_coupled, ebm_one_way, ebm_two_way
+    from sbopt.physics.span_model.modes import natural_frequencies_hz
+    from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, NAMED_LAWS, as_power_law,
                                             self_damping_law, warn_if_laboratory_law)
-    from sbopt.physics.wind_power import CURVES, curve
+    from sbopt.physics.wind.wind_power import CURVES, curve
 
     curves = list(CURVES) if curves is None else list(curves)
     laws = ([FIELD_DEFAULT_LAW, *[n for n in NAMED_LAWS if n != FIELD_DEFAULT_LAW]]
@@ -266,7 +266,7 @@ def ebm_tables(span: Span, curves=None, laws=None, couplings=("one-way", "two-wa
 
 def damper_test_table(damper, frequency_hz, velocity_m_s=0.1):
     """Virtual forced-response test of one damper: (table, resonances Hz)."""
-    from sbopt.physics.damper_test import damper_test
+    from sbopt.physics.span_model.damper_test import damper_test
 
     r = damper_test(damper, frequency_hz, velocity_m_s)
     table = pd.DataFrame({

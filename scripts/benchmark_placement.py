@@ -63,7 +63,7 @@ scenarios and their nominal, for the nominal and the robust objective); the othe
 
 def measure(n_layouts: int = 64) -> dict:
     """Batched layouts per second of the CASES with the sbopt on sys.path (same layouts)."""
-    from sbopt.physics.damping import ThesisSelfDamping
+    from sbopt.physics.span_model.damping import ThesisSelfDamping
 
     pf = load_problem(ROOT / "problems" / "thesis-366m-point-force.toml").problem
     eq28 = dataclasses.replace(pf, excitation=dataclasses.replace(

@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(CODE))
 
 from sbopt.io.span_file import load_span  # noqa: E402
-from sbopt.physics.modes import natural_frequencies_hz  # noqa: E402
-from sbopt.physics.response import PointForce, harmonic_response  # noqa: E402
+from sbopt.physics.span_model.modes import natural_frequencies_hz  # noqa: E402
+from sbopt.physics.span_model.response import PointForce, harmonic_response  # noqa: E402
 from tests.reference.fe_model import FEModel  # noqa: E402
 
 
@@ -50,7 +50,7 @@ RESPONSES = (("27.25 m, 1 damper", "thesis-test-span-27840N.toml", 13.625, 20.0,
 def measure_responses(repeat: int) -> dict:
     """Best-of-repeat seconds of the 1000-frequency response sweeps, by the sbopt on sys.path:
     constant damping on both spans, Eq 2.8 self-damping on the 366 m span."""
-    from sbopt.physics.damping import ThesisSelfDamping
+    from sbopt.physics.span_model.damping import ThesisSelfDamping
 
     freqs = np.linspace(7.1, 49.7, 1000)
     out = {}

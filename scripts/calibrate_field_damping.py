@@ -8,7 +8,7 @@ refinement), puts the worst outer-wire clamp strain (zero-to-peak, EI_min) of a 
 span at H/w = 1000 m (TB 273's undamped limit in category 1) at the endurance level: the CIGRE
 safe border line of multi-layer ACSR at 5e8 cycles, 263 N^-0.17 MPa, with E = 69 GPa. One
 calibration per law; other conductors follow by the scaling rule of
-:mod:`sbopt.physics.self_damping`, which needs the wind curve's log slope at the calibration
+:mod:`sbopt.physics.wind.self_damping`, which needs the wind curve's log slope at the calibration
 amplitude (computed here too).
 
 ``validate`` prints the acceptance tables (markdown): for every catalogue conductor and TB 273
@@ -39,12 +39,12 @@ sys.path.insert(0, str(ROOT))
 from sbopt import __version__  # noqa: E402
 from sbopt.catalogues import conductor_entry  # noqa: E402
 from sbopt.io.problem_file import parse_problem  # noqa: E402
-from sbopt.physics.fatigue import SAFE_BORDER_LINE  # noqa: E402
-from sbopt.physics.self_damping import (FIELD_DEFAULT_LAW, LAW_EXPONENTS,  # noqa: E402
+from sbopt.physics.wind.fatigue import SAFE_BORDER_LINE  # noqa: E402
+from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, LAW_EXPONENTS,  # noqa: E402
                                         PLAUSIBLE_DAMPING_RATIO, PowerLawSelfDamping,
                                         implied_damping_ratio, stranding_factor)
-from sbopt.physics.turbulence import TB273_TURBULENCE  # noqa: E402
-from sbopt.physics.wind_power import curve  # noqa: E402
+from sbopt.physics.wind.turbulence import TB273_TURBULENCE  # noqa: E402
+from sbopt.physics.wind.wind_power import curve  # noqa: E402
 from sbopt.problems.evaluate import evaluate_layouts  # noqa: E402
 from sbopt.problems.placement import Layouts  # noqa: E402
 
@@ -152,7 +152,7 @@ def write_calibration(laws: dict, target: float) -> str:
         "# of the energy balance). Each law's k (SI: W/m per m^l Hz^m N^-n; y in m",
         "# zero-to-peak, f in Hz, T in N) makes the bare-span energy balance of the reference",
         "# span reach the endurance level at CIGRE TB 273's undamped limit; other conductors",
-        "# follow by the scaling rule of sbopt.physics.self_damping.",
+        "# follow by the scaling rule of sbopt.physics.wind.self_damping.",
         f'# sbopt {__version__}',
         "",
         "[calibration]",

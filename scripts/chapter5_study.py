@@ -32,7 +32,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from sbopt.io.span_file import load_span  # noqa: E402
-from sbopt.physics.aeolian import wind_speed_m_s  # noqa: E402
+from sbopt.physics.wind.aeolian import wind_speed_m_s  # noqa: E402
 from sbopt.problems.baselines import baselines, evaluate_baselines, one_damper_sweep  # noqa
 from sbopt.problems.evaluator import band_spectra  # noqa: E402
 from sbopt.problems.placement import (Excitation, Layouts, PlacementProblem,  # noqa: E402

@@ -27,9 +27,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from sbopt.analysis import ebm_tables  # noqa: E402
 from sbopt.io.span_file import load_span  # noqa: E402
-from sbopt.physics.ebm import ebm_coupled, ebm_one_way, ebm_two_way  # noqa: E402
-from sbopt.physics.self_damping import self_damping_law  # noqa: E402
-from sbopt.physics.wind_power import CURVES  # noqa: E402
+from sbopt.physics.wind.ebm import ebm_coupled, ebm_one_way, ebm_two_way  # noqa: E402
+from sbopt.physics.wind.self_damping import self_damping_law  # noqa: E402
+from sbopt.physics.wind.wind_power import CURVES  # noqa: E402
 
 plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
 CASES = (("test span 27.25 m", "thesis-test-span-27840N.toml"),

@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sbopt.io.span_file import load_span  # noqa: E402
-from sbopt.physics.damper_test import damper_test  # noqa: E402
-from sbopt.physics.damping import ThesisSelfDamping  # noqa: E402
+from sbopt.physics.span_model.damper_test import damper_test  # noqa: E402
+from sbopt.physics.span_model.damping import ThesisSelfDamping  # noqa: E402
 
 TRUE_POWER_LAW = {"k": 4.0e7, "l": 2.44, "m": 5.63, "n": 2.76}
 TRUE_LOSS_FACTOR = 0.12

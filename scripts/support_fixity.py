@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sbopt.io.problem_file import load_problem  # noqa: E402
-from sbopt.physics.span import with_supports  # noqa: E402
+from sbopt.physics.span_model.span import with_supports  # noqa: E402
 from sbopt.problems.baselines import baselines  # noqa: E402
 from sbopt.problems.evaluate import evaluate_layouts  # noqa: E402
 from sbopt.problems.placement import Layouts  # noqa: E402

@@ -16,9 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sbopt.io.span_file import load_span  # noqa: E402
-from sbopt.physics.modes import natural_frequencies_hz  # noqa: E402
-from sbopt.physics.span import with_supports  # noqa: E402
-from tests.physics.test_modes import TABLE_4_1_EXP  # noqa: E402
+from sbopt.physics.span_model.modes import natural_frequencies_hz  # noqa: E402
+from sbopt.physics.span_model.span import with_supports  # noqa: E402
+from tests.physics.span_model.test_modes import TABLE_4_1_EXP  # noqa: E402
 
 FILES = {27840.0: "thesis-test-span-27840N.toml", 34800.0: "thesis-test-span-34800N.toml"}
 

@@ -2,7 +2,7 @@
 
 Prints the model beside Table 3.1 (lumped damper), Table 4.1 "Anal." and "Exp." (double-beam
 damper, both tensions) and Table 2.2 (bare conductor, rows relabelled as the physics notes find).
-The tables are the literal values used by tests/physics/test_modes.py.
+The tables are the literal values used by tests/physics/span_model/test_modes.py.
 
 Usage: python scripts/validate_span_model.py
 """
@@ -18,9 +18,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sbopt.io.span_file import load_span  # noqa: E402
-from sbopt.physics.conductor import bare_span_frequencies_hz  # noqa: E402
-from sbopt.physics.modes import natural_frequencies_hz  # noqa: E402
-from tests.physics.test_modes import (TABLE_2_2_BARE, TABLE_3_1_BARE, TABLE_3_1_PRESENT,  # noqa
+from sbopt.physics.span_model.conductor import bare_span_frequencies_hz  # noqa: E402
+from sbopt.physics.span_model.modes import natural_frequencies_hz  # noqa: E402
+from tests.physics.span_model.test_modes import (TABLE_2_2_BARE, TABLE_3_1_BARE, TABLE_3_1_PRESENT,  # noqa
                                       TABLE_4_1_ANAL, TABLE_4_1_EXP)
 
 P = ROOT / "problems"

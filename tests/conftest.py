@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from sbopt.physics.conductor import MATERIAL_MODULUS_PA, Conductor, WireLayer
-from sbopt.physics.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
+from sbopt.physics.span_model.conductor import MATERIAL_MODULUS_PA, Conductor, WireLayer
+from sbopt.physics.span_model.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"

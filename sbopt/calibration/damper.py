@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from sbopt.physics.damper_test import damper_test
-from sbopt.physics.dampers import DoubleBeamDamper, distinct_frequencies
+from sbopt.physics.span_model.damper_test import damper_test
+from sbopt.physics.span_model.dampers import DoubleBeamDamper, distinct_frequencies
 
 __all__ = ["DamperFit", "fit_damper", "DatasheetFit", "fit_datasheet"]
 
@@ -95,7 +95,7 @@ def fit_datasheet(resonances_hz, inboard_mass_kg: float, outboard_mass_kg: float
     EmIm (N m^2, the same cable both sides) and each counterweight's rotary inertia (kg m^2).
     Masses kg, lengths m (clamp to counterweight centre).
     """
-    from sbopt.physics.dampers import DamperArm
+    from sbopt.physics.span_model.dampers import DamperArm
 
     given = np.sort(np.asarray(resonances_hz, dtype=float))
     if given.size not in (2, 4) or np.any(~np.isfinite(given)) or np.any(given <= 0):

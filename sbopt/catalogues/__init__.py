@@ -1,7 +1,7 @@
 """Catalogues: cited conductor data shipped with sbopt (``conductors.toml`` beside this file).
 
 An entry gives the conductor's diameter, mass, rated strength, stranding and source; from the
-stranding follow EI_min, EI_max and the outer wire (:class:`sbopt.physics.conductor.Conductor`)
+stranding follow EI_min, EI_max and the outer wire (:class:`sbopt.physics.span_model.conductor.Conductor`)
 and, unless the entry gives them, the final elastic modulus and the expansion coefficient by
 the rule of mixtures over the wires' areas::
 
@@ -140,7 +140,7 @@ def derived_properties(entry: dict) -> dict:
     entry = dict(entry)
     import math
 
-    from sbopt.physics.conductor import MATERIAL_MODULUS_PA, Conductor, WireLayer
+    from sbopt.physics.span_model.conductor import MATERIAL_MODULUS_PA, Conductor, WireLayer
 
     layers = entry["layers"]
     areas = [(lay["wires"] * math.pi * lay["wire_diameter"] ** 2 / 4.0, lay["material"])

@@ -1,7 +1,7 @@
 """The field calibration of the self-damping laws: data, read from ``self_damping.toml``.
 
 ``scripts/calibrate_field_damping.py`` writes the file (rerun it after any change of the
-energy balance); :mod:`sbopt.physics.self_damping` reads it through
+energy balance); :mod:`sbopt.physics.wind.self_damping` reads it through
 :func:`self_damping_calibration`. This module is a leaf: it imports nothing of sbopt.
 """
 

@@ -16,7 +16,7 @@ def damper_table():
     import pandas as pd
 
     from sbopt.io.span_file import parse_damper_type
-    from sbopt.physics.dampers import distinct_frequencies
+    from sbopt.physics.span_model.dampers import distinct_frequencies
 
     rows = []
     for code, raw in _dampers().items():

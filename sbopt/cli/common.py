@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from sbopt.physics.damping import ConstantDamping, ThesisSelfDamping
+from sbopt.physics.span_model.damping import ConstantDamping, ThesisSelfDamping
 from sbopt.store.atomic import write_text_atomic
 
 MAX_MODES = 20_000
@@ -86,7 +86,7 @@ def table_out(table, fmt, output, notes=None, head=""):
 
 
 def strain_options(p, peak_to_peak=False):
-    from sbopt.physics.strain import ALIASES, STRAIN_METHODS
+    from sbopt.physics.span_model.strain import ALIASES, STRAIN_METHODS
 
     p.add_argument("--strain-method", choices=tuple(STRAIN_METHODS) + tuple(ALIASES),
                    default="outer-wire",
@@ -98,7 +98,7 @@ def strain_options(p, peak_to_peak=False):
 
 
 def check_strain_method(span, method):
-    from sbopt.physics.strain import OUTER_WIRE_METHODS, canonical_method
+    from sbopt.physics.span_model.strain import OUTER_WIRE_METHODS, canonical_method
 
     if canonical_method(method) in OUTER_WIRE_METHODS and not span.conductor.has_outer_wire_data:
         raise UsageError(f"--strain-method {method} (the default: the outer-layer wire) needs "

@@ -16,7 +16,7 @@ from sbopt.cli import (catalogue_commands, placement_commands, run_commands,
                        service_commands, span_commands)
 from sbopt.cli.common import UsageError
 from sbopt.io.span_file import SpanFileError
-from sbopt.physics.response import NonConvergenceError
+from sbopt.physics.span_model.response import NonConvergenceError
 
 __all__ = ["main", "build_parser"]
 

@@ -65,7 +65,7 @@ def _cmd_optimise(args) -> int:
     print(f"# {pf.problem.name}: {len(front)} design(s) from {result.algorithm}, "
           f"{result.n_evaluations} layouts evaluated in {result.elapsed_s:.1f} s; "
           f"written to {args.out}")
-    from sbopt.physics.span import support_label
+    from sbopt.physics.span_model.span import support_label
     from sbopt.run.optimise import strain_definition
 
     print(f"# strain: {strain_definition(pf.problem)}")

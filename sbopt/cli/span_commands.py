@@ -46,7 +46,7 @@ def _cmd_modes(args) -> int:
         return 0
     top = float(table["frequency_hz"].iloc[-1]) if len(table) else args.min_frequency
     n_bare = bare_mode_count(span, top)
-    from sbopt.physics.span import support_label
+    from sbopt.physics.span_model.span import support_label
 
     lines = [f"# {args.span}: {span.length_m:g} m, {span.tension_n:g} N, "
              f"{len(span.dampers)} damper(s), supports "
@@ -100,7 +100,7 @@ def _cmd_response(args) -> int:
 
 
 def _span_conditions(span) -> dict:
-    from sbopt.physics.tension import span_conditions
+    from sbopt.physics.span_model.tension import span_conditions
 
     c = span_conditions(span.conductor, span.length_m, span.tension_n, span.terrain_category)
     return {"tension": c["tension"], "tb273": f"{c['tb273_verdict']} (terrain category "
@@ -112,7 +112,7 @@ def _span_conditions(span) -> dict:
 
 def _ebm_laws(args, span, span_law_given):
     """The self-damping laws of `sbopt ebm` (names or law objects) from --law."""
-    from sbopt.physics.self_damping import (FIELD_DEFAULT_LAW, K_UNITS, NAMED_LAWS,
+    from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, K_UNITS, NAMED_LAWS,
                                             power_law)
 
     extra = [o for o in ("k", "l", "m", "n") if getattr(args, o) is not None]
@@ -164,9 +164,9 @@ def _ebm_seconds(span, args, n_curves: int, n_laws: int, n_couplings: int):
 def _cmd_ebm(args) -> int:
     from sbopt.analysis import ebm_tables
     from sbopt.io.span_file import damping_given, load_toml
-    from sbopt.physics.span import support_label
-    from sbopt.physics.strain import describe_method
-    from sbopt.physics.wind_power import CURVES
+    from sbopt.physics.span_model.span import support_label
+    from sbopt.physics.span_model.strain import describe_method
+    from sbopt.physics.wind.wind_power import CURVES
 
     span = load_span(args.span)
     curves = None if args.curve == "all" else [args.curve]
@@ -215,7 +215,7 @@ def _cmd_ebm(args) -> int:
 def _turbulence_option(span, text, height_m, model=None):
     """--turbulence (a number, or "terrain", the default, by --turbulence-model, with
     --height for en-1991-1-4) -> (Iu or None, note)."""
-    from sbopt.physics.turbulence import turbulence_from_terrain
+    from sbopt.physics.wind.turbulence import turbulence_from_terrain
 
     cigre = "applies to the cigre curves only (the others are measured with their own turbulence)"
     text = "terrain" if text is None else text

@@ -25,7 +25,7 @@ Schema (a contract: extend, never rename)::
                                           "terrain", the ebm default: from the span's TB 273
                                           category by turbulence_model = "tb273" (default)
                                           | "en-1991-1-4" with height_above_ground in m,
-                                          sbopt.physics.turbulence),
+                                          sbopt.physics.wind.turbulence),
                                           coupling = "coupled" (default) | "one-way"
     [design]                              dampers_per_end (1-4, or [min, max] from 0: the
                                           bare span is then a candidate and a baseline),
@@ -173,7 +173,7 @@ def _turbulence(r: _Reader, e, span, wind_curve, kind="ebm"):
     at excitation.height_above_ground m); the default for the EBM on a CIGRE curve is
     "terrain" (the field self-damping default is calibrated with it). Returns (Iu or None,
     source in words)."""
-    from sbopt.physics.turbulence import TURBULENCE_MODELS, turbulence_from_terrain
+    from sbopt.physics.wind.turbulence import TURBULENCE_MODELS, turbulence_from_terrain
 
     field = "excitation.turbulence_intensity"
     height = r.number(e, "height_above_ground", "excitation.", "m", required=False,
@@ -338,7 +338,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
                               "height_above_ground", "coupling"})
     kind = r.string(e, "kind", "excitation.", choices=("point-force", "distributed", "ebm")) \
         or "point-force"
-    from sbopt.physics.wind_power import CURVES
+    from sbopt.physics.wind.wind_power import CURVES
 
     wind_curve = r.string(e, "wind_power_curve", "excitation.", choices=tuple(CURVES)) or "cigre"
     iu, iu_source = _turbulence(r, e, span, wind_curve, kind)
@@ -349,7 +349,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     pos = r.number(e, "position", "excitation.", "m", required=False)
     if pos is not None and not 0 < pos < length:
         r.fail("excitation.position", f"must lie inside the span (0, {length:g}) m")
-    from sbopt.physics.self_damping import (FIELD_DEFAULT_LAW, self_damping_law,
+    from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, self_damping_law,
                                             warn_if_laboratory_law)
 
     if "damping" in e:
@@ -446,7 +446,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
                 continue
             vals = ut[key]
             if key == "supports":
-                from sbopt.physics.span import support_stiffness
+                from sbopt.physics.span_model.span import support_stiffness
 
                 try:  # named supports stay names (a suspension clamp follows the tension)
                     ks = tuple(v if v == "suspension-clamp" else support_stiffness(v)
@@ -464,7 +464,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
                 values.append((key, ks))
                 continue
             if key == "damping_law":
-                from sbopt.physics.self_damping import NAMED_LAWS as known
+                from sbopt.physics.wind.self_damping import NAMED_LAWS as known
 
                 if not isinstance(vals, list) or not vals or any(v not in known for v in vals):
                     r.fail("uncertainty.damping_law", "must be a list of law names: "
@@ -514,7 +514,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     names = o.get("minimise", ["max_clamp_strain_microstrain"])
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         r.fail("objectives.minimise", "must be a non-empty list of metric names")
-    from sbopt.physics.strain import ALIASES, OUTER_WIRE_METHODS, STRAIN_METHODS, canonical_method
+    from sbopt.physics.span_model.strain import ALIASES, OUTER_WIRE_METHODS, STRAIN_METHODS, canonical_method
 
     method = r.string(o, "strain_method", "objectives.",
                       choices=tuple(STRAIN_METHODS) + tuple(ALIASES)) or "outer-wire"
@@ -629,7 +629,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
 
 
 def _reach(damper):
-    from sbopt.physics.dampers import DoubleBeamDamper
+    from sbopt.physics.span_model.dampers import DoubleBeamDamper
 
     if isinstance(damper, DoubleBeamDamper):
         return (damper.inboard.messenger_length_m, damper.outboard.messenger_length_m)

@@ -1,4 +1,4 @@
-"""Span files: TOML in SI units, parsed into :class:`sbopt.physics.span.Span` with strict checks.
+"""Span files: TOML in SI units, parsed into :class:`sbopt.physics.span_model.span.Span` with strict checks.
 
 Schema (a contract other tools rely on: extend it, never rename)::
 
@@ -20,7 +20,7 @@ Schema (a contract other tools rely on: extend it, never rename)::
     [conductor]            also area (m^2, default from layers), elastic_modulus (Pa, final),
                            thermal_expansion (1/K): the change-of-state equation needs them
     [conductor_damping]    law = "constant" (ratio, default 0.006) | "thesis-eq-2.8" (c, alpha,
-                           beta, gamma) | a named law (sbopt.physics.self_damping: k field-
+                           beta, gamma) | a named law (sbopt.physics.wind.self_damping: k field-
                            calibrated) | "power-law" (k, l, m, n, k_units = "SI" | "y/D" |
                            "kN" | "y/D, kN", name, citation); the energy balance's default
                            without one is the field default (noiseux-1991)
@@ -39,10 +39,10 @@ from typing import Any
 
 from sbopt.io.errors import SpanFileError
 from sbopt.io.inputs import child_base, resolve_input, shown
-from sbopt.physics.conductor import MATERIAL_MODULUS_PA, Conductor, WireLayer
-from sbopt.physics.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
-from sbopt.physics.damping import ConstantDamping, ThesisSelfDamping
-from sbopt.physics.span import SUPPORTS, Span
+from sbopt.physics.span_model.conductor import MATERIAL_MODULUS_PA, Conductor, WireLayer
+from sbopt.physics.span_model.dampers import DamperArm, DoubleBeamDamper, LumpedDamper
+from sbopt.physics.span_model.damping import ConstantDamping, ThesisSelfDamping
+from sbopt.physics.span_model.span import SUPPORTS, Span
 
 __all__ = ["SpanFileError", "SpanFileWarning", "load_span", "parse_span", "parse_damper_type",
            "span_to_dict", "read_toml", "load_toml", "TomlReadError", "SPAN_TABLES",
@@ -207,7 +207,7 @@ def _extent(damper, length):
 
 
 def _damping_law(r: _Reader, dt, path, conductor=None, base_dir=None):
-    from sbopt.physics.self_damping import LAW_EXPONENTS, PowerLawSelfDamping, self_damping_law
+    from sbopt.physics.wind.self_damping import LAW_EXPONENTS, PowerLawSelfDamping, self_damping_law
 
     if "file" in dt:  # a data file written by `sbopt calibrate`, holding [conductor_damping]
         r.keys(dt, path, {"file"})
@@ -238,7 +238,7 @@ def _damping_law(r: _Reader, dt, path, conductor=None, base_dir=None):
     if law == "thesis-eq-2.8":
         r.keys(dt, path, {"law", "c", "alpha", "beta", "gamma"})
         if conductor is not None:
-            from sbopt.physics.self_damping import warn_if_not_drake
+            from sbopt.physics.wind.self_damping import warn_if_not_drake
 
             warn_if_not_drake(conductor)
         d0 = ThesisSelfDamping()
@@ -250,7 +250,7 @@ def _damping_law(r: _Reader, dt, path, conductor=None, base_dir=None):
     if law in named:
         r.keys(dt, path, {"law"})
         return self_damping_law(law, conductor)
-    from sbopt.physics.self_damping import K_UNITS, power_law
+    from sbopt.physics.wind.self_damping import K_UNITS, power_law
 
     r.keys(dt, path, {"law", "k", "l", "m", "n", "name", "citation", "k_units"})
     units = r.string(dt, "k_units", path, choices=tuple(K_UNITS)) or "SI"
@@ -353,7 +353,7 @@ TENSION_KEYS = ("tension", "tension_percent_rts", "catenary_parameter", "tempera
 
 def _tension(r: _Reader, st, path: str, conductor: Conductor, length: float) -> float:
     """The horizontal tension (N) from exactly one of the TENSION_KEYS."""
-    from sbopt.physics import tension as tn
+    from sbopt.physics.span_model import tension as tn
 
     given = [k for k in TENSION_KEYS if k in st]
     if len(given) != 1:

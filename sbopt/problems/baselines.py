@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbopt.physics.dampers import DoubleBeamDamper
+from sbopt.physics.span_model.dampers import DoubleBeamDamper
 from sbopt.problems.evaluate import evaluate_layouts
 from sbopt.problems.placement import Layouts, PlacementProblem, loop_length_m
 

@@ -48,16 +48,16 @@ def ebm_input_band(problem: PlacementProblem, layouts: Layouts, metric, curves=N
     result moves with the inputs the EBM depends on most. curves / laws: names (default:
     every shipped curve, and every named law with its field-calibrated k; the thesis's
     laboratory law too on a span no longer than
-    :data:`sbopt.physics.self_damping.LABORATORY_SPAN_M`).
+    :data:`sbopt.physics.wind.self_damping.LABORATORY_SPAN_M`).
     """
     import dataclasses
     import warnings
 
     import pandas as pd
 
-    from sbopt.physics.self_damping import (LABORATORY_SPAN_M, NAMED_LAWS, SelfDampingWarning,
+    from sbopt.physics.wind.self_damping import (LABORATORY_SPAN_M, NAMED_LAWS, SelfDampingWarning,
                                             self_damping_law)
-    from sbopt.physics.wind_power import CURVES
+    from sbopt.physics.wind.wind_power import CURVES
 
     if problem.excitation.kind != "ebm":
         raise ValueError("the input band applies to EBM problems (excitation.kind = \"ebm\")")

@@ -1,12 +1,12 @@
 """Batched nominal evaluation of placement layouts: band metrics of many layouts at once.
 
 Every candidate's span is solved exactly at every frequency of the wind band in one batched
-call (:mod:`sbopt.physics.batch`), and the worst case over a band is taken on a log grid refined
+call (:mod:`sbopt.physics.span_model.batch`), and the worst case over a band is taken on a log grid refined
 to the damping bandwidth, with each resonance peak refined by a parabola through
 ``1/metric^2`` (exact for a single Lorentzian peak) and re-evaluated, so the result does not
 depend on the luck of a grid. Only the quantities the asked metrics need are computed. The
 antinode amplitude on the grid is the fast lower bound of
-:func:`sbopt.physics.beam.segment_max_abs` (it only locates peaks); every reported band maximum
+:func:`sbopt.physics.span_model.beam.segment_max_abs` (it only locates peaks); every reported band maximum
 comes from an exact evaluation (the refined peaks and the grid maximum itself).
 
 Strains follow the problem's ``strain_method`` (default: the outer-layer wire at the clamp
@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sbopt.physics import batch as _batch
-from sbopt.physics import strain as _strain
-from sbopt.physics.dampers import LumpedDamper, turned_round
+from sbopt.physics.span_model import batch as _batch
+from sbopt.physics.span_model import strain as _strain
+from sbopt.physics.span_model.dampers import LumpedDamper, turned_round
 from sbopt.problems.placement import (Layouts, NaNObjectiveError, PlacementProblem, flipped,
                                       split_metric)
 
@@ -217,10 +217,10 @@ class _Evaluator:
             np.einsum("bfji,bfjik,bfjk->bfj", np.conj(q), blocks, q))
 
     def solve_ebm(self, f_hz, wanted, exact=True, exact_columns=None):
-        """Energy balance per layout and frequency (see :mod:`sbopt.physics.ebm`): the exact
+        """Energy balance per layout and frequency (see :mod:`sbopt.physics.wind.ebm`): the exact
         coupled form (default) or the classical one-way form."""
-        from sbopt.physics.self_damping import as_power_law
-        from sbopt.physics.wind_power import curve
+        from sbopt.physics.wind.self_damping import as_power_law
+        from sbopt.physics.wind.wind_power import curve
 
         p, span = self.p, self.p.span
         c = span.conductor
@@ -235,7 +235,7 @@ class _Evaluator:
         blocks = np.broadcast_to(blocks, (b,) + blocks.shape[1:])  # (B, F, nd, 2, 2), a view
         if ex.coupling == "one-way":
             return self._ebm_one_way(f, omega, blocks, wind_curve, law, wanted)
-        from sbopt.physics.ebm_coupled import coupled_balance
+        from sbopt.physics.wind.ebm_coupled import coupled_balance
 
         d = c.diameter_m
         wanted = set(wanted)
@@ -269,9 +269,9 @@ class _Evaluator:
         return {k: out[k] for k in wanted}
 
     def _ebm_one_way(self, f, omega, blocks, wind_curve, law, wanted):
-        """The classical one-way EBM (see :func:`sbopt.physics.ebm.ebm_one_way`)."""
-        from sbopt.physics.beam import wavenumbers
-        from sbopt.physics.ebm import balance_from_table
+        """The classical one-way EBM (see :func:`sbopt.physics.wind.ebm.ebm_one_way`)."""
+        from sbopt.physics.span_model.beam import wavenumbers
+        from sbopt.physics.wind.ebm import balance_from_table
 
         span = self.p.span
         c = span.conductor
@@ -415,7 +415,7 @@ class _Evaluator:
 def constant_share(wind_curve, a_over_d):
     """The share of a polynomial wind curve's input fed by its constant term at the amplitude
     ratio a_over_d (the classical balance's single loop); 0 for other curves."""
-    from sbopt.physics.wind_power import PolynomialCurve
+    from sbopt.physics.wind.wind_power import PolynomialCurve
 
     a = np.asarray(a_over_d, dtype=float)
     if not isinstance(wind_curve, PolynomialCurve) or wind_curve.coefficients[0] == 0.0:
@@ -432,7 +432,7 @@ def _larger_end(per_end):
 
 
 GRID_PASS_QUANTITIES = frozenset({"clamp_strain", "clamp_slope", "amplitude_over_diameter"})
-"""Per-frequency quantities the compiled grid pass (:func:`sbopt.physics.batch.solve_grid`)
+"""Per-frequency quantities the compiled grid pass (:func:`sbopt.physics.span_model.batch.solve_grid`)
 gives; asking for any other sends the batch through the array code."""
 
 FIXED_POINT_TOL = 1e-9
@@ -480,7 +480,7 @@ def _damping_fixed_point(solve_at, law, f_hz, zeta, diameter_m, tension_n, exact
 def _fatigue_damage(problem: PlacementProblem, grid, slope):
     """Miner damage per year from the free-loop slope per frequency: Poffenberger-Swart
     outer-wire stress (EI_min, zero-to-peak) against the safe border line."""
-    from sbopt.physics.fatigue import yearly_damage
+    from sbopt.physics.wind.fatigue import yearly_damage
 
     c, t = problem.span.conductor, problem.span.tension_n
     if problem.fatigue is None:

@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sbopt.physics.aeolian import (loop_length_string_m, loop_length_taut_beam_m,
+from sbopt.physics.wind.aeolian import (loop_length_string_m, loop_length_taut_beam_m,
                                    strouhal_frequency_hz)
-from sbopt.physics import resonance
-from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
-from sbopt.physics.damping import ConstantDamping, DampingLaw
-from sbopt.physics.span import Span
+from sbopt.physics.wind import resonance
+from sbopt.physics.span_model.dampers import DoubleBeamDamper, LumpedDamper
+from sbopt.physics.span_model.damping import ConstantDamping, DampingLaw
+from sbopt.physics.span_model.span import Span
 
 __all__ = ["WindBand", "Excitation", "Design", "Fatigue", "PlacementProblem", "Layouts", "METRICS",
            "MIN_CLAMP_DISTANCE_M",
@@ -60,7 +60,7 @@ class Excitation:
     energy balance method: wind_power_curve against the self-damping of `damping` and the
     dampers' dissipation; turbulence_intensity for the CIGRE curve). coupling (ebm only):
     "coupled" (default: the exact damped resonant shape of the span with its dampers,
-    :mod:`sbopt.physics.ebm_coupled`) or "one-way" (the classical form: the bare standing wave
+    :mod:`sbopt.physics.wind.ebm_coupled`) or "one-way" (the classical form: the bare standing wave
     drives the dampers). damping: the conductor's damping law. turbulence_source: where
     turbulence_intensity came from, in words (for outputs).
     """
@@ -136,13 +136,13 @@ class PlacementProblem:
     span: conductor, length and tension (its own dampers are ignored). damper: the damper type
     placed (its position is ignored). objectives: metric names to minimise. constraints:
     ``((metric, upper limit), ...)``. strain_method: suspension-clamp strain relation, one of
-    :data:`sbopt.physics.strain.STRAIN_METHODS` (default "outer-wire"). strain_convention:
+    :data:`sbopt.physics.span_model.strain.STRAIN_METHODS` (default "outer-wire"). strain_convention:
     "zero-to-peak" (default) or "peak-to-peak": the convention of every strain metric and so of
     the limits given for them.
     grid_factor: log-grid spacing as a fraction of the damping bandwidth (zeta f).
     grid_amplitude: for an amplitude-dependent damping law, the amplitude whose bandwidth the
     grid follows: "resonance" (default: the amplitude a mode of the bare span reaches at
-    resonance under the problem's force, :mod:`sbopt.physics.resonance`, whose bandwidth no
+    resonance under the problem's force, :mod:`sbopt.physics.wind.resonance`, whose bandwidth no
     layout's peak of that mode undercuts) or a number, the peak-to-peak amplitude over D at
     every frequency (0.01: the small-amplitude grid of earlier releases).
     """
@@ -223,7 +223,7 @@ class PlacementProblem:
     def grid_amplitude_pp_over_d(self, frequency_hz) -> np.ndarray:
         """The amplitude (peak-to-peak over D) whose damping bandwidth the forced grid
         follows at frequency_hz (Hz): ``grid_amplitude``, or with "resonance" twice the
-        resonant antinode amplitude of :func:`sbopt.physics.resonance.resonant_amplitude_m`
+        resonant antinode amplitude of :func:`sbopt.physics.wind.resonance.resonant_amplitude_m`
         for the modes the force drives hardest (a point force at their antinodes; a uniform
         load on the odd modes)."""
         f = np.asarray(frequency_hz, dtype=float)

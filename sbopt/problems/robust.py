@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbopt.physics.damping import ConstantDamping
-from sbopt.physics.dampers import DoubleBeamDamper
-from sbopt.physics.span import support_label, with_supports
+from sbopt.physics.span_model.damping import ConstantDamping
+from sbopt.physics.span_model.dampers import DoubleBeamDamper
+from sbopt.physics.span_model.span import support_label, with_supports
 from sbopt.problems.evaluator import evaluate_nominal
 from sbopt.problems.placement import Layouts, PlacementProblem
 
@@ -80,8 +80,8 @@ def scenario_problem(problem: PlacementProblem, changes: dict) -> PlacementProbl
         elif key == "damping_ratio":
             ex = dataclasses.replace(ex, damping=ConstantDamping(v))
         elif key == "damping_law":  # a named law: thesis-eq-2.8 or a self-damping power law
-            from sbopt.physics.damping import ThesisSelfDamping
-            from sbopt.physics.self_damping import self_damping_law
+            from sbopt.physics.span_model.damping import ThesisSelfDamping
+            from sbopt.physics.wind.self_damping import self_damping_law
 
             law = ThesisSelfDamping() if v == "thesis-eq-2.8" else self_damping_law(v, c)
             ex = dataclasses.replace(ex, damping=law)

@@ -3,7 +3,7 @@ strain and life, the self-damping against the dampers' power, and where the limi
 
 - **Fatigue life** (years): the CIGRE/EPRI safe border line of the conductor's layers on the
   Poffenberger-Swart outer-wire stress (EI_min, zero-to-peak) at every frequency of the band,
-  Miner's rule over a year of Weibull wind (:mod:`sbopt.physics.fatigue`), the EBM's amplitude
+  Miner's rule over a year of Weibull wind (:mod:`sbopt.physics.wind.fatigue`), the EBM's amplitude
   held for ``time_fraction`` of the hours (the problem's ``[fatigue]`` table, else
   :data:`DEFAULT_FATIGUE`). With the default wind and the field self-damping the bare 400 m
   Drake span at TB 273's undamped limit (H/w = 1000 m) lasts about 170 years and at H/w =

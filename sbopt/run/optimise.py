@@ -11,8 +11,8 @@ import pandas as pd
 
 from sbopt import __version__
 from sbopt.io.problem_file import ProblemFile, inline_inputs
-from sbopt.physics.dampers import DoubleBeamDamper
-from sbopt.physics.span import support_label
+from sbopt.physics.span_model.dampers import DoubleBeamDamper
+from sbopt.physics.span_model.span import support_label
 from sbopt.problems.baselines import evaluate_baselines
 from sbopt.problems.design_space import layouts_of
 from sbopt.problems.evaluator import BELOW_DATA, CONSTANT_SHARE, CURVE_LIMIT
@@ -216,7 +216,7 @@ def _versions():
 
 def strain_definition(problem: PlacementProblem) -> str:
     """What the problem's strain metrics mean: method, wire, convention (for outputs)."""
-    from sbopt.physics.strain import describe_method
+    from sbopt.physics.span_model.strain import describe_method
 
     text = describe_method(problem.strain_method,
                            problem.strain_convention == "peak-to-peak")
@@ -229,7 +229,7 @@ def strain_definition(problem: PlacementProblem) -> str:
 
 def strain_uncertainty(problem: PlacementProblem) -> str:
     """What the slipped zone's length does to the problem's strain (outputs state it)."""
-    from sbopt.physics.strain import OUTER_WIRE_METHODS, SLIP_ZONE_NOTE, canonical_method
+    from sbopt.physics.span_model.strain import OUTER_WIRE_METHODS, SLIP_ZONE_NOTE, canonical_method
 
     if canonical_method(problem.strain_method) not in OUTER_WIRE_METHODS:
         return ""
@@ -245,7 +245,7 @@ def excitation_definition(problem: PlacementProblem) -> str:
     if ex.kind == "distributed":
         return ("uniform lift " + (f"{ex.amplitude_n_per_m:g} N/m" if ex.amplitude_n_per_m
                                    else f"0.5 rho v^2 D C_L, C_L = {ex.lift_coefficient:g}"))
-    from sbopt.physics.wind_power import curve, turbulence_reduction
+    from sbopt.physics.wind.wind_power import curve, turbulence_reduction
 
     c = curve(ex.wind_power_curve)
     lo, hi = c.valid_range
@@ -459,7 +459,7 @@ def ebm_caution(flags: dict, curve_name: str) -> str:
 
 def _conditions(problem: PlacementProblem) -> dict:
     """Tension in N, % RTS and H/w, and the CIGRE TB 273 verdict of the problem's span."""
-    from sbopt.physics.tension import span_conditions
+    from sbopt.physics.span_model.tension import span_conditions
 
     sp = problem.span
     return span_conditions(sp.conductor, sp.length_m, sp.tension_n, sp.terrain_category)

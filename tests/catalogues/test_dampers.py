@@ -11,7 +11,7 @@ from sbopt.catalogues import damper_entry, damper_names
 from sbopt.catalogues.tables import damper_table
 from sbopt.cli.main import main
 from sbopt.io.span_file import SpanFileError, parse_damper_type, parse_span
-from sbopt.physics.damper_test import damper_test
+from sbopt.physics.span_model.damper_test import damper_test
 from tests.reference.fe_model import _kb, _me
 
 

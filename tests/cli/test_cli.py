@@ -9,7 +9,7 @@ import pytest
 
 from sbopt.cli.main import main
 from sbopt.io.span_file import load_span
-from sbopt.physics.modes import natural_frequencies_hz
+from sbopt.physics.span_model.modes import natural_frequencies_hz
 from tests.conftest import PROBLEMS
 
 TEST_SPAN = str(PROBLEMS / "thesis-test-span-27840N.toml")

@@ -8,8 +8,8 @@ import pytest
 
 from sbopt.cli.main import main
 from sbopt.io.span_file import load_span
-from sbopt.physics.self_damping import NAMED_LAWS, PowerLawSelfDamping, self_damping_law
-from sbopt.physics.wind_power import CURVES
+from sbopt.physics.wind.self_damping import NAMED_LAWS, PowerLawSelfDamping, self_damping_law
+from sbopt.physics.wind.wind_power import CURVES
 from tests.conftest import PROBLEMS
 
 

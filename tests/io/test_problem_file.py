@@ -7,7 +7,7 @@ import pytest
 
 from sbopt.io.problem_file import load_problem, parse_problem
 from sbopt.io.span_file import SpanFileError
-from sbopt.physics.damping import ThesisSelfDamping
+from sbopt.physics.span_model.damping import ThesisSelfDamping
 from tests.conftest import PROBLEMS
 
 SHIPPED = sorted(p for p in PROBLEMS.glob("*.toml")

@@ -7,8 +7,8 @@ import tomllib
 import pytest
 
 from sbopt.io.span_file import SpanFileError, SpanFileWarning, load_span, parse_span, span_to_dict
-from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
-from sbopt.physics.damping import ThesisSelfDamping
+from sbopt.physics.span_model.dampers import DoubleBeamDamper, LumpedDamper
+from sbopt.physics.span_model.damping import ThesisSelfDamping
 from tests.conftest import PROBLEMS
 
 ISSUE_EXAMPLE = """
@@ -233,7 +233,7 @@ def test_tension_from_temperature_and_bad_tension_forms(tmp_path):
     slacker, the reference temperature gives the reference tension); two forms, none, a
     reference without temperature and a temperature without the conductor's modulus are
     refused naming the field."""
-    from sbopt.physics.tension import change_of_state_tension
+    from sbopt.physics.span_model.tension import change_of_state_tension
 
     cond = ("\n[conductor]\n", "\n[conductor]\nelastic_modulus = 69.0e9\n"
             "thermal_expansion = 19.3e-6\n")

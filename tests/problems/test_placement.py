@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sbopt.io.span_file import load_span
-from sbopt.physics.damping import ThesisSelfDamping
-from sbopt.physics.response import DistributedForce, PointForce, harmonic_response
+from sbopt.physics.span_model.damping import ThesisSelfDamping
+from sbopt.physics.span_model.response import DistributedForce, PointForce, harmonic_response
 from sbopt.problems import evaluator as ev_mod
 from sbopt.problems import placement as pl
 from sbopt.problems.baselines import baselines, evaluate_baselines, one_damper_sweep
@@ -233,9 +233,9 @@ def test_clamp_motion_limit_below_10_hz_as_a_sub_band_constraint():
 
 def test_ebm_excitation_matches_the_direct_energy_balance():
     """Issue 5: placement problems accept the EBM (one-way) as their excitation."""
-    from sbopt.physics.ebm import ebm_one_way
-    from sbopt.physics.self_damping import as_power_law
-    from sbopt.physics.wind_power import CURVES
+    from sbopt.physics.wind.ebm import ebm_one_way
+    from sbopt.physics.wind.self_damping import as_power_law
+    from sbopt.physics.wind.wind_power import CURVES
 
     p = problem(SPAN_366, excitation=Excitation(kind="ebm", wind_power_curve="pon-1989",
                                                 coupling="one-way"),
@@ -330,9 +330,9 @@ def test_strain_convention_and_method_change_only_what_they_say():
 def test_coupled_ebm_excitation_matches_the_span_level_coupled_ebm(cname):
     """Issue 11: kind = "ebm" is the exact coupled form by default; the batched evaluator gives
     the span-level coupled EBM's strains, amplitudes, damper strains and damper power."""
-    from sbopt.physics.ebm import ebm_coupled
-    from sbopt.physics.self_damping import as_power_law
-    from sbopt.physics.wind_power import CURVES
+    from sbopt.physics.wind.ebm import ebm_coupled
+    from sbopt.physics.wind.self_damping import as_power_law
+    from sbopt.physics.wind.wind_power import CURVES
 
     p = problem(SPAN_366, excitation=Excitation(kind="ebm", wind_power_curve=cname),
                 objectives=("max_clamp_strain_microstrain", "max_amplitude_over_diameter",
@@ -393,7 +393,7 @@ def test_ebm_input_band_spans_the_curves_and_laws():
     """Issue 11 section 3: the chosen layout's worst case under each curve x law; the
     problem's own (curve, law) entry equals its nominal evaluation."""
     from sbopt.io.problem_file import load_problem
-    from sbopt.physics.self_damping import self_damping_law
+    from sbopt.physics.wind.self_damping import self_damping_law
     from sbopt.problems.evaluate import ebm_input_band
 
     p = load_problem(PROBLEMS / "thesis-366m-ebm.toml").problem
@@ -432,7 +432,7 @@ def test_ebm_amplitudes_at_the_wind_curves_limit_are_flagged(coupling):
     import warnings
 
     from sbopt.io.problem_file import parse_problem
-    from sbopt.physics.wind_power import curve
+    from sbopt.physics.wind.wind_power import curve
     from sbopt.run.optimise import baselines_table, summary
 
     doc = {"span": str(PROBLEMS / "thesis-test-span-27840N.toml"),
@@ -553,12 +553,12 @@ def test_resonant_grid_holds_on_an_optimised_front():
 def test_resonant_grid_amplitude_of_the_wind_lift():
     """A distributed wind lift q = rho v^2 D C_L / 2 (v = f D / St) drives odd mode n with
     2 q L / (n pi), n = 2 L f / c: the grid amplitude is the balance's resonant amplitude for
-    that force (its physics held to the exact span model in tests/physics/test_resonance.py);
+    that force (its physics held to the exact span model in tests/physics/wind/test_resonance.py);
     a number given for grid_amplitude is used as it is. The in-phase lift drives the 366 m span's
     modes to only 0.0002-0.006 D (zero-to-peak), whose peaks are narrower than at 0.01 D: the
     grid is finer than the small-amplitude one, as the physics asks."""
     from sbopt.io.problem_file import load_problem
-    from sbopt.physics.resonance import resonant_amplitude_m
+    from sbopt.physics.wind.resonance import resonant_amplitude_m
 
     law = ThesisSelfDamping()
     p = load_problem(PROBLEMS / "thesis-366m-distributed.toml").problem
@@ -608,7 +608,7 @@ def test_eq28_refinement_starts_from_the_grid_fixed_points(monkeypatch):
     (ln zeta interpolated between the grid points around each refined frequency): the same
     objectives (to 1e-9, both converged to 1e-10) in fewer iterations than from the law at
     0.1 D."""
-    import sbopt.physics.chain_kernel as ck
+    import sbopt.physics.kernels.fixed_point as ck
 
     objs = ("max_clamp_strain_microstrain", "max_amplitude_over_diameter")  # compiled path
     p = problem(SPAN_366, 370.9, objectives=objs)

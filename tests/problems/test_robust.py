@@ -127,8 +127,8 @@ def test_corner_scenarios():
 def test_damping_law_as_an_uncertain_choice():
     """Issue 7: the conductor damping law itself is uncertain (the choice of law alone moves
     results a lot; domain notes)."""
-    from sbopt.physics.damping import ThesisSelfDamping
-    from sbopt.physics.self_damping import PowerLawSelfDamping
+    from sbopt.physics.span_model.damping import ThesisSelfDamping
+    from sbopt.physics.wind.self_damping import PowerLawSelfDamping
     from sbopt.problems.robust import scenario_problem
 
     p = problem(objectives=(WORST,))
@@ -147,7 +147,7 @@ def test_damping_law_as_an_uncertain_choice():
 def test_suspension_clamp_scenario_follows_the_tension_and_the_shipped_set_uses_it():
     """Issue 30: the shipped robust set spans pinned (nominal) to the suspension clamp; in a
     tension scenario of a suspension-clamp span the spring follows the tension."""
-    from sbopt.physics.span import suspension_clamp_stiffness, with_supports
+    from sbopt.physics.span_model.span import suspension_clamp_stiffness, with_supports
     from sbopt.problems.robust import scenario_problem
 
     pf = load_problem(PROBLEMS / "thesis-test-span-robust.toml")

@@ -10,7 +10,7 @@ import pytest
 from scipy.optimize import brentq
 
 from sbopt.io.problem_file import parse_problem
-from sbopt.physics.self_damping import self_damping_law
+from sbopt.physics.wind.self_damping import self_damping_law
 from sbopt.problems.verdict import DEFAULT_FATIGUE, bare_layouts, layout_verdict, limit_source
 from tests.conftest import DRAKE
 
@@ -190,12 +190,12 @@ def test_every_limit_source_and_fatigue_statement_in_full():
 
 def test_power_split_against_the_span_models_own_balance_and_no_verdict_when_forced():
     """The self-damping over the dampers' power at the governing frequency equals what the
-    coupled EBM of the span with those dampers (sbopt.physics.ebm, not the evaluator) gives at
+    coupled EBM of the span with those dampers (sbopt.physics.wind.ebm, not the evaluator) gives at
     that frequency; a forced problem has none."""
     import dataclasses
 
-    from sbopt.physics.ebm import ebm_coupled
-    from sbopt.physics.wind_power import curve
+    from sbopt.physics.wind.ebm import ebm_coupled
+    from sbopt.physics.wind.wind_power import curve
     from sbopt.problems.placement import Layouts
 
     p = _problem(1300.0)

@@ -17,7 +17,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from sbopt.physics.dampers import DoubleBeamDamper, LumpedDamper
+from sbopt.physics.span_model.dampers import DoubleBeamDamper, LumpedDamper
 
 
 def _kb(ei, l):

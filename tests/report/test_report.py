@@ -172,7 +172,8 @@ def test_line_report_speaks_as_an_engineer_writes(line_run, tmp_path):
 
 
 def test_report_number_words():
-    from sbopt.report.html import _num, _styles
+    from sbopt.report.figures import _styles
+    from sbopt.report.words import _num
 
     assert _num(2.29e-13) == "0" and _num(-4e-12) == "0"  # rounding noise (issue 31)
     assert _num(0.0123) == "0.0123" and _num(1234.6, 4) == "1235"
@@ -181,7 +182,7 @@ def test_report_number_words():
 
 
 def test_convergence_plot_left_out_when_nothing_changed():
-    from sbopt.report.html import _fig_history
+    from sbopt.report.figures import _fig_history
 
     flat = [{"generation": g, "best_damper_count": 2.0, "best_max_clamp_strain_microstrain": 55.0}
             for g in (1, 2, 3)]
