@@ -273,7 +273,7 @@ def cmd_validate(args) -> int:
         names = args.conductors
     else:  # TB 273's rules were drawn up for ACSR and AAAC; ACSS (annealed aluminium, lower
         # strength: Lapwing ACSS reaches its RTS below H/w 6000 m) is left out
-        from sbopt.catalogues.tables import conductor_table
+        from sbopt.io.catalogue_tables import conductor_table
 
         t = conductor_table()
         names = list(t.loc[t["family"].isin(("ACSR", "AAAC")), "code"])

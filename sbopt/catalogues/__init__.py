@@ -27,7 +27,7 @@ from importlib import resources
 
 __all__ = ["conductor_names", "conductor_entry", "UnknownEntryError", "WIRE_PROPERTIES",
            "derived_properties", "damper_names", "damper_entry"]
-# the datasheet tables (each entry parsed into its model) are sbopt.catalogues.tables
+# the datasheet tables (each entry parsed into its model) are sbopt.io.catalogue_tables
 
 WIRE_PROPERTIES = {"aluminium": (55.0e9, 23.0e-6), "aluminium-alloy": (55.0e9, 23.0e-6),
                    "steel": (190.0e9, 11.5e-6)}

@@ -7,7 +7,7 @@ from sbopt.cli.common import table_out
 
 def _cmd_conductors(args) -> int:
     from sbopt.catalogues import WIRE_PROPERTIES
-    from sbopt.catalogues.tables import conductor_table
+    from sbopt.io.catalogue_tables import conductor_table
 
     notes = {"units": "diameter mm, mass kg/m, RTS kN, area mm^2, EI N m^2, modulus GPa "
                       "(final), expansion 1/K",
@@ -23,7 +23,7 @@ def _cmd_conductors(args) -> int:
 
 
 def _cmd_dampers(args) -> int:
-    from sbopt.catalogues.tables import damper_table
+    from sbopt.io.catalogue_tables import damper_table
 
     notes = {"units": "mass kg, clamp-to-counterweight lengths m (the model's counterweight sits "
                       "at the messenger tip), resonances Hz, messenger EI N m^2",

@@ -61,6 +61,9 @@ Schema (a contract: extend, never rename)::
                                           of each distance), common_distance (false; a line
                                           sweep: one layout per conductor and tension
                                           band), tension_band (m of H/w, 100)
+
+One module, about 650 lines, and kept whole: it is the problem file's schema and its one
+parser, each check beside the key it checks.
 """
 
 from __future__ import annotations

@@ -27,6 +27,10 @@ Schema (a contract other tools rely on: extend it, never rename)::
     [[dampers]]            model = "double-beam" | "lumped", position (m from x = 0), ...
 
 Every problem raises :class:`SpanFileError` naming the field, what is allowed and the fix.
+
+One module, about 690 lines, and kept whole: it is the span file's schema and its one
+parser, each check beside the key it checks, so that a key, its unit and its message are read
+together.
 """
 
 from __future__ import annotations

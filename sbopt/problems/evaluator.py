@@ -12,6 +12,10 @@ comes from an exact evaluation (the refined peaks and the grid maximum itself).
 Strains follow the problem's ``strain_method`` (default: the outer-layer wire at the clamp
 mouth with EI_min, zero-to-peak) and ``strain_convention``; the damper-clamp strain is the
 solid-beam outer fibre ``(D/2) |w''|`` of the span model at the clamp (labelled as such).
+
+One module, about 680 lines, and kept whole: it is one algorithm (set up the layouts' spans,
+solve the grid, refine the peaks, reduce to band metrics) whose steps share the evaluator's
+state.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from sbopt.catalogues import conductor_entry, conductor_names
-from sbopt.catalogues.tables import conductor_table
+from sbopt.io.catalogue_tables import conductor_table
 from sbopt.io.span_file import SpanFileError, parse_span
 
 DENSITY = {"aluminium": 2703.0, "aluminium-alloy": 2690.0, "aluminium-annealed": 2703.0,

@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg as sla
 
 from sbopt.catalogues import damper_entry, damper_names
-from sbopt.catalogues.tables import damper_table
+from sbopt.io.catalogue_tables import damper_table
 from sbopt.cli.main import main
 from sbopt.io.span_file import SpanFileError, parse_damper_type, parse_span
 from sbopt.physics.span_model.damper_test import damper_test

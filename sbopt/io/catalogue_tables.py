@@ -1,8 +1,8 @@
 """The catalogues as datasheet tables: every entry parsed into its model, one row each.
 
-Kept apart from :mod:`sbopt.catalogues` (data and a lookup), because building a row parses
-the entry (:mod:`sbopt.io.span_file`), and the parser looks entries up in the catalogue:
-imports stay one-way, catalogue <- parser <- tables."""
+Here, beside the parser, and not in :mod:`sbopt.catalogues` (data and a lookup), because
+building a row parses the entry (:mod:`sbopt.io.span_file`), and the parser looks entries up in
+the catalogue: imports stay one-way, catalogues <- parser <- tables."""
 
 from __future__ import annotations
 
