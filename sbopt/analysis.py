@@ -182,7 +182,7 @@ def ebm_tables(span: Span, curves=None, laws=None, couplings=("one-way", "two-wa
     from sbopt.physics.wind.ebm import ebm_coupled, ebm_one_way, ebm_two_way
     from sbopt.physics.span_model.modes import natural_frequencies_hz
     from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, NAMED_LAWS, as_power_law,
-                                            self_damping_law, warn_if_laboratory_law)
+                                                 self_damping_law, warn_if_laboratory_law)
     from sbopt.physics.wind.wind_power import CURVES, curve
 
     curves = list(CURVES) if curves is None else list(curves)

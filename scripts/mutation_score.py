@@ -40,15 +40,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 GUARDS = {
-    "sbopt/physics/span_model/strain.py": ["tests/physics/span_model/test_strain.py", "tests/physics/span_model/test_supports.py"],
-    "sbopt/physics/span_model/span.py": ["tests/physics/span_model/test_span.py", "tests/physics/span_model/test_response.py",
-                              "tests/physics/span_model/test_supports.py", "tests/physics/span_model/test_modes.py"],
+    "sbopt/physics/span_model/strain.py": ["tests/physics/span_model/test_strain.py",
+                                           "tests/physics/span_model/test_supports.py"],
+    "sbopt/physics/span_model/span.py": ["tests/physics/span_model/test_span.py",
+                                         "tests/physics/span_model/test_response.py",
+                                         "tests/physics/span_model/test_supports.py",
+                                         "tests/physics/span_model/test_modes.py"],
     "sbopt/physics/wind/ebm.py": ["tests/physics/wind/test_ebm.py", "tests/physics/wind/test_ebm_coupled.py"],
     "sbopt/physics/wind/ebm_coupled.py": ["tests/physics/wind/test_ebm_coupled.py",
-                                     "tests/physics/span_model/test_batch.py",
-                                     "tests/physics/kernels/test_balance_kernel.py"],
+                                          "tests/physics/span_model/test_batch.py",
+                                          "tests/physics/kernels/test_balance_kernel.py"],
+    "sbopt/physics/wind/resonant_shapes.py": ["tests/physics/wind/test_ebm_coupled.py",
+                                              "tests/physics/span_model/test_batch.py",
+                                              "tests/physics/kernels/test_balance_kernel.py"],
     "sbopt/physics/wind/self_damping.py": ["tests/physics/wind/test_self_damping.py",
-                                      "tests/catalogues/test_field_damping.py"],
+                                           "tests/catalogues/test_field_damping.py"],
     "sbopt/physics/wind/wind_power.py": ["tests/physics/wind/test_wind_power.py"],
     "sbopt/physics/wind/turbulence.py": ["tests/physics/wind/test_turbulence.py"],
     "sbopt/physics/span_model/tension.py": ["tests/physics/span_model/test_tension.py"],
@@ -63,7 +69,8 @@ GUARDS = {
 """Module -> the test files that mirror it (mutmut runs, of these, the tests that reach the
 mutated function)."""
 
-SAMPLED = {"sbopt/physics/wind/ebm_coupled.py": 150, "sbopt/run/schedule.py": 150}
+SAMPLED = {"sbopt/physics/wind/ebm_coupled.py": 150, "sbopt/physics/wind/resonant_shapes.py": 150,
+           "sbopt/run/schedule.py": 150}
 """Modules whose every mutant would take hours (each surviving mutant of the coupled EBM runs
 its FE root scans, of the schedule a line sweep): a seeded random sample, whose score
 estimates the module's."""
@@ -169,27 +176,27 @@ ACCEPTED = [
      "np.asarray(lay.damper_nodes, ", "node indices are Python ints already: int64 either way"),
     ("sbopt/physics/wind/ebm.py", "np.asarray(lay.damper_nodes, dtype=np.int64)",
      "np.asarray(lay.damper_nodes, ", "node indices are Python ints already: int64 either way"),
-    ("sbopt/physics/wind/ebm_coupled.py", "b = np.zeros(shape + (n_dofs,), dtype=complex)",
+    ("sbopt/physics/wind/resonant_shapes.py", "b = np.zeros(shape + (n_dofs,), dtype=complex)",
      "b = np.zeros(shape + (n_dofs,), )", "the probe load is real: its dtype does not change "
      "the solves (the stiffness is complex)"),
     ("sbopt/physics/wind/ebm_coupled.py", "side = np.zeros(shape, dtype=np.int64)",
      "side = np.zeros(shape, )", "a side held as floats: the same +-1 and 0"),
-    ("sbopt/physics/wind/ebm_coupled.py", "np.broadcast_to(cap, (rows, 1))[:, 0]",
+    ("sbopt/physics/wind/resonant_shapes.py", "np.broadcast_to(cap, (rows, 1))[:, 0]",
      "np.broadcast_to(cap, (rows, 2))[:, 0]", "the first column of a broadcast is the same "
      "whatever the number of columns"),
     ("sbopt/physics/wind/ebm_coupled.py", "cd = np.zeros((rows, f_count, 0))",
      "cd = np.zeros((rows, f_count, 1))", "a bare span's extra damper coefficient is 0: it "
      "adds no power"),
-    ("sbopt/physics/wind/ebm_coupled.py", "if mu.ndim == 2 and mu.shape[1] == 1 and not _ARRAY_NEWTON:",
+    ("sbopt/physics/wind/resonant_shapes.py", "if mu.ndim == 2 and mu.shape[1] == 1 and not _ARRAY_NEWTON:",
      "if mu.ndim == 2 or mu.shape[1]", "the compiled and the array Newton give the same root "
      "(tests/physics/kernels/test_balance_kernel.py checks they agree); the mutant only picks the "
      "other one"),
-    ("sbopt/physics/wind/ebm_coupled.py", "dup = np.any(np.abs(cand[:j] - cand[j]) <= tol, axis=0)",
+    ("sbopt/physics/wind/resonant_shapes.py", "dup = np.any(np.abs(cand[:j] - cand[j]) <= tol, axis=0)",
      "< tol", "two candidate roots exactly the tolerance apart: probability zero"),
-    ("sbopt/physics/wind/ebm_coupled.py", "for j in range(1, cand.shape[0]):",
+    ("sbopt/physics/wind/resonant_shapes.py", "for j in range(1, cand.shape[0]):",
      "for j in range(2, cand.shape[0]):", "a duplicate candidate root kept: the worst root "
      "taken from them is the same"),
-    ("sbopt/physics/wind/ebm_coupled.py", "step = np.where(size > cap[sel], step * cap[sel] / size, step)",
+    ("sbopt/physics/wind/resonant_shapes.py", "step = np.where(size > cap[sel], step * cap[sel] / size, step)",
      "size >= cap[sel]", "a Newton step exactly at its cap: the capped step is the step"),
     ("sbopt/physics/wind/ebm.py", "def balance_amplitude(wind, loss, y_max_m, n_grid=400):",
      "n_grid=401", "a finer search grid: the same root"),
@@ -227,13 +234,13 @@ ACCEPTED = [
     ("sbopt/physics/wind/ebm.py", "lay = layout(span, (0.381966 * span.length_m,))",
      "lay = layout(span, (0.381966 / span.length_m,))", "any interior node of a bare span: "
      "where it lies does not change the span"),
-    ("sbopt/physics/wind/ebm_coupled.py", "np.asarray(blocks).reshape(rows, -1, 2, 2)",
+    ("sbopt/physics/wind/resonant_shapes.py", "np.asarray(blocks).reshape(rows, -1, 2, 2)",
      "np.asarray(blocks).reshape(-1, 2, 2)", "newton_pass reshapes the blocks to (rows, -1, 2, "
      "2) itself"),
     ("sbopt/physics/wind/ebm_coupled.py", "strain = _strain.clamp_strain(strain_method, conductor, t, f[..., None],",
      "strain = _strain.clamp_strain(strain_method, conductor, t, None,", "the slope-based "
      "strains (outer wire, solid beam, Poffenberger-Swart) do not use the frequency"),
-    ("sbopt/physics/wind/ebm_coupled.py", "for dof in (1, 2 * n - 1):", "for dof in (1, 2 * n - 2):",
+    ("sbopt/physics/wind/resonant_shapes.py", "for dof in (1, 2 * n - 1):", "for dof in (1, 2 * n - 2):",
      "the last node's displacement is held, so its index is -1: the last free dof, which is "
      "the rotation 2n-1 itself"),
     ("sbopt/solvers/decision.py", "f = (f - f.min(axis=0)) / np.where", "f = (f + f.min(axis=0))",
@@ -276,7 +283,7 @@ ACCEPTED = [
      "numpy reads a negative size as 'the rest'"),
     ("sbopt/physics/span_model/span.py", "reshape(1, -1)", "reshape(1, -2)",
      "numpy reads a negative size as 'the rest'"),
-    ("sbopt/physics/wind/ebm_coupled.py", "reshape(b_count, 1, -1)", "reshape(b_count, 1, -2)",
+    ("sbopt/physics/wind/resonant_shapes.py", "reshape(b_count, 1, -1)", "reshape(b_count, 1, -2)",
      "numpy reads a negative size as 'the rest'"),
     ("sbopt/physics/wind/ebm.py", "np.array([1.0, -1.0])", "/ np.array([1.0, -1.0])",
      "dividing by +-1 is multiplying by it"),
@@ -296,7 +303,7 @@ ACCEPTED = [
     ("sbopt/physics/wind/wind_power.py", "np.where(x > px[-1]", "np.where(x >= px[-1]",
      "at the curve's last point both branches give its value"),
 ]
-"""Survivors judged equivalent, each with the reason (the README lists them)."""
+"""Survivors judged equivalent, each with the reason (docs/validation.md lists them)."""
 
 KNOWN = [
     # (module, text of the original line, text of the mutated line, why it is accepted)
@@ -346,18 +353,18 @@ KNOWN = [
     ("sbopt/physics/span_model/span.py", "ratio = math.sqrt(min(ei_min / ei, 0.999999))",
      "ratio = math.sqrt(min(ei_min / ei, 1.99", "the cap applies only where EI_min reaches EI "
      "(a solid rod); every stranded conductor has EI_min < EI"),
-    ("sbopt/physics/wind/ebm_coupled.py", 'raise ValueError("the span has no free degree of freedom',
+    ("sbopt/physics/wind/resonant_shapes.py", 'raise ValueError("the span has no free degree of freedom',
      "raise ValueError(None)", "a span with no free node cannot come from a span file (the "
      "model always meshes the span): the message guards an internal call"),
-    ("sbopt/physics/wind/ebm_coupled.py", "side = np.where(order >= n0, 1.0, -1.0)", "side = np.where(",
+    ("sbopt/physics/wind/resonant_shapes.py", "side = np.where(order >= n0, 1.0, -1.0)", "side = np.where(",
      "the side of the second start where the first failed: a heuristic (the neighbouring bare "
      "resonance below or above); on the tested spans either side converges to the same "
      "nearest root"),
-    ("sbopt/physics/wind/ebm_coupled.py", "dist = np.where(np.isfinite(extra), np.abs(extra), np.inf)",
+    ("sbopt/physics/wind/resonant_shapes.py", "dist = np.where(np.isfinite(extra), np.abs(extra), np.inf)",
      "dist = np.where(", "the extra starts of a row whose first starts were all lost: no "
      "tested span loses one (if all four extra starts fail too, a NonConvergenceError names "
      "the rows)"),
-    ("sbopt/physics/wind/ebm_coupled.py", "mu_x = np.take_along_axis(extra, pick[None], 0)[0]",
+    ("sbopt/physics/wind/resonant_shapes.py", "mu_x = np.take_along_axis(extra, pick[None], 0)[0]",
      "mu_x = np.take_along_axis(", "the extra starts of a row whose first starts were all "
      "lost: no tested span loses one (if all four extra starts fail too, a "
      "NonConvergenceError names the rows)"),
@@ -366,7 +373,7 @@ KNOWN = [
      "'scheme://xxxx': browsers always send Host, so no browser request is judged otherwise"),
 ]
 """Survivors that are not equivalent but accepted, each with the reason: they stay in the
-score's denominator and are listed (the README lists the reasons)."""
+score's denominator and are listed (docs/validation.md lists the reasons)."""
 
 _FLAG = re.compile(r"\b(required|strict|unit|index|suspension_clamp)=None\b")
 

@@ -1,4 +1,4 @@
-"""Screenshots of the shipped line's report for the README (docs/report-screenshot.png: the
+"""Screenshots of the shipped line's report for the README and the manual (docs/report-screenshot.png: the
 schedule and the summary; docs/report-case-screenshot.png: one span's recommendation box and
 figures).
 

@@ -1,4 +1,4 @@
-"""Screenshot of the service's web interface for the README (docs/service-screenshot.png).
+"""Screenshot of the service's web interface for the README and the manual (docs/service-screenshot.png).
 
 Starts `sbopt serve` on a free loopback port with a temporary data folder, submits the shipped
 example sweep through the web form in headless Chromium (Debian's, driven by Playwright),

@@ -1,9 +1,9 @@
 """Catalogues: cited conductor data shipped with sbopt (``conductors.toml`` beside this file).
 
 An entry gives the conductor's diameter, mass, rated strength, stranding and source; from the
-stranding follow EI_min, EI_max and the outer wire (:class:`sbopt.physics.span_model.conductor.Conductor`)
-and, unless the entry gives them, the final elastic modulus and the expansion coefficient by
-the rule of mixtures over the wires' areas::
+stranding follow EI_min, EI_max and the outer wire
+(:class:`sbopt.physics.span_model.conductor.Conductor`) and, unless the entry gives them, the final
+elastic modulus and the expansion coefficient by the rule of mixtures over the wires' areas::
 
     E = sum(E_i A_i) / A,   alpha = sum(alpha_i E_i A_i) / (E A)
 
@@ -14,8 +14,8 @@ use). ACSS entries (annealed aluminium, "aluminium-annealed") get neither: no ci
 modulus or expansion exists for them and their aluminium carries little stress above the
 knee point, so a tension by temperature on ACSS asks for both. An ACSS entry is its standard
 steel grade; ``grades`` gives the rated strength of the others, selected as
-``<code>-<grade>``. The dynamics' bending stiffness, unless given, is EI_max from the stranding (the thesis
-measured 1602 N m^2 on Drake, whose EI_max is 1604 N m^2).
+``<code>-<grade>``. The dynamics' bending stiffness, unless given, is EI_max from the stranding (the
+thesis measured 1602 N m^2 on Drake, whose EI_max is 1604 N m^2).
 """
 
 from __future__ import annotations

@@ -112,8 +112,7 @@ def _span_conditions(span) -> dict:
 
 def _ebm_laws(args, span, span_law_given):
     """The self-damping laws of `sbopt ebm` (names or law objects) from --law."""
-    from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, K_UNITS, NAMED_LAWS,
-                                            power_law)
+    from sbopt.physics.wind.self_damping import FIELD_DEFAULT_LAW, K_UNITS, NAMED_LAWS, power_law
 
     extra = [o for o in ("k", "l", "m", "n") if getattr(args, o) is not None]
     if args.law != "power-law" and (extra or args.k_units is not None):

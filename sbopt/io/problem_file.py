@@ -353,7 +353,7 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     if pos is not None and not 0 < pos < length:
         r.fail("excitation.position", f"must lie inside the span (0, {length:g}) m")
     from sbopt.physics.wind.self_damping import (FIELD_DEFAULT_LAW, self_damping_law,
-                                            warn_if_laboratory_law)
+                                                 warn_if_laboratory_law)
 
     if "damping" in e:
         law = _damping_law(r, r.table(e, "damping", "excitation."), "excitation.damping.",
@@ -517,7 +517,8 @@ def parse_problem(data: dict[str, Any], source: str = "<input>", base_dir=None) 
     names = o.get("minimise", ["max_clamp_strain_microstrain"])
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         r.fail("objectives.minimise", "must be a non-empty list of metric names")
-    from sbopt.physics.span_model.strain import ALIASES, OUTER_WIRE_METHODS, STRAIN_METHODS, canonical_method
+    from sbopt.physics.span_model.strain import (ALIASES, OUTER_WIRE_METHODS, STRAIN_METHODS,
+                                                 canonical_method)
 
     method = r.string(o, "strain_method", "objectives.",
                       choices=tuple(STRAIN_METHODS) + tuple(ALIASES)) or "outer-wire"

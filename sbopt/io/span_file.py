@@ -1,4 +1,5 @@
-"""Span files: TOML in SI units, parsed into :class:`sbopt.physics.span_model.span.Span` with strict checks.
+"""Span files: TOML in SI units, parsed into :class:`sbopt.physics.span_model.span.Span` with strict
+checks.
 
 Schema (a contract other tools rely on: extend it, never rename)::
 
@@ -211,7 +212,8 @@ def _extent(damper, length):
 
 
 def _damping_law(r: _Reader, dt, path, conductor=None, base_dir=None):
-    from sbopt.physics.wind.self_damping import LAW_EXPONENTS, PowerLawSelfDamping, self_damping_law
+    from sbopt.physics.wind.self_damping import (LAW_EXPONENTS, PowerLawSelfDamping,
+                                                 self_damping_law)
 
     if "file" in dt:  # a data file written by `sbopt calibrate`, holding [conductor_damping]
         r.keys(dt, path, {"file"})

@@ -56,7 +56,7 @@ def ebm_input_band(problem: PlacementProblem, layouts: Layouts, metric, curves=N
     import pandas as pd
 
     from sbopt.physics.wind.self_damping import (LABORATORY_SPAN_M, NAMED_LAWS, SelfDampingWarning,
-                                            self_damping_law)
+                                                 self_damping_law)
     from sbopt.physics.wind.wind_power import CURVES
 
     if problem.excitation.kind != "ebm":

@@ -1,13 +1,13 @@
 """Batched nominal evaluation of placement layouts: band metrics of many layouts at once.
 
 Every candidate's span is solved exactly at every frequency of the wind band in one batched
-call (:mod:`sbopt.physics.span_model.batch`), and the worst case over a band is taken on a log grid refined
-to the damping bandwidth, with each resonance peak refined by a parabola through
+call (:mod:`sbopt.physics.span_model.batch`), and the worst case over a band is taken on a log grid
+refined to the damping bandwidth, with each resonance peak refined by a parabola through
 ``1/metric^2`` (exact for a single Lorentzian peak) and re-evaluated, so the result does not
 depend on the luck of a grid. Only the quantities the asked metrics need are computed. The
 antinode amplitude on the grid is the fast lower bound of
-:func:`sbopt.physics.span_model.beam.segment_max_abs` (it only locates peaks); every reported band maximum
-comes from an exact evaluation (the refined peaks and the grid maximum itself).
+:func:`sbopt.physics.span_model.beam.segment_max_abs` (it only locates peaks); every reported band
+maximum comes from an exact evaluation (the refined peaks and the grid maximum itself).
 
 Strains follow the problem's ``strain_method`` (default: the outer-layer wire at the clamp
 mouth with EI_min, zero-to-peak) and ``strain_convention``; the damper-clamp strain is the
@@ -436,7 +436,8 @@ def _larger_end(per_end):
 
 
 GRID_PASS_QUANTITIES = frozenset({"clamp_strain", "clamp_slope", "amplitude_over_diameter"})
-"""Per-frequency quantities the compiled grid pass (:func:`sbopt.physics.span_model.batch.solve_grid`)
+"""Per-frequency quantities the compiled grid pass
+(:func:`sbopt.physics.span_model.batch.solve_grid`)
 gives; asking for any other sends the batch through the array code."""
 
 FIXED_POINT_TOL = 1e-9

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sbopt.physics.wind.aeolian import (loop_length_string_m, loop_length_taut_beam_m,
-                                   strouhal_frequency_hz)
+                                        strouhal_frequency_hz)
 from sbopt.physics.wind import resonance
 from sbopt.physics.span_model.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.span_model.damping import ConstantDamping, DampingLaw
@@ -136,9 +136,9 @@ class PlacementProblem:
     span: conductor, length and tension (its own dampers are ignored). damper: the damper type
     placed (its position is ignored). objectives: metric names to minimise. constraints:
     ``((metric, upper limit), ...)``. strain_method: suspension-clamp strain relation, one of
-    :data:`sbopt.physics.span_model.strain.STRAIN_METHODS` (default "outer-wire"). strain_convention:
-    "zero-to-peak" (default) or "peak-to-peak": the convention of every strain metric and so of
-    the limits given for them.
+    :data:`sbopt.physics.span_model.strain.STRAIN_METHODS` (default "outer-wire").
+    strain_convention: "zero-to-peak" (default) or "peak-to-peak": the convention of every strain
+    metric and so of the limits given for them.
     grid_factor: log-grid spacing as a fraction of the damping bandwidth (zeta f).
     grid_amplitude: for an amplitude-dependent damping law, the amplitude whose bandwidth the
     grid follows: "resonance" (default: the amplitude a mode of the bare span reaches at

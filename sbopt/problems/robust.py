@@ -3,10 +3,10 @@
 An :class:`Uncertainty` names the values each uncertain input may take (tension or % RTS,
 Strouhal number, wind band edges, conductor EI, conductor damping ratio or law, messenger loss
 factor, support fixity: pinned, a suspension clamp whose strands slip, a full-stick clamp or a
-rotational stiffness) and a position tolerance (installation, +-m). Its scenarios are the nominal problem
-with one input changed at a time ("one-at-a-time", the default) or every combination ("joint");
-each scenario is evaluated at the layout positions shifted by the tolerance (both dampers of
-an end together, and the ends in all sign combinations). The robust value of a metric is its
+rotational stiffness) and a position tolerance (installation, +-m). Its scenarios are the nominal
+problem with one input changed at a time ("one-at-a-time", the default) or every combination
+("joint"); each scenario is evaluated at the layout positions shifted by the tolerance (both dampers
+of an end together, and the ends in all sign combinations). The robust value of a metric is its
 worst case over all of them, or a high percentile.
 
 Metric names: ``robust_<metric>`` (the worst case or percentile) and ``spread_<metric>``

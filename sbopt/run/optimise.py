@@ -229,7 +229,8 @@ def strain_definition(problem: PlacementProblem) -> str:
 
 def strain_uncertainty(problem: PlacementProblem) -> str:
     """What the slipped zone's length does to the problem's strain (outputs state it)."""
-    from sbopt.physics.span_model.strain import OUTER_WIRE_METHODS, SLIP_ZONE_NOTE, canonical_method
+    from sbopt.physics.span_model.strain import (OUTER_WIRE_METHODS, SLIP_ZONE_NOTE,
+                                                 canonical_method)
 
     if canonical_method(problem.strain_method) not in OUTER_WIRE_METHODS:
         return ""

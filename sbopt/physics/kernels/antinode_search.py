@@ -78,7 +78,8 @@ def _field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, out):
 def field_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, xi, offset, n_derivatives):
     """A segment's field and its first derivatives at per-entry points: w + offset, w', w''
     (the first n_derivatives of them) ``(n_derivatives, N, K)``, as
-    :func:`sbopt.physics.span_model.beam._field_xi`. Per-entry coefficients ``(N,)``; xi ``(N, K)`` m
+    :func:`sbopt.physics.span_model.beam._field_xi`. Per-entry coefficients ``(N,)``; xi ``(N, K)``
+    m
     from each segment's centre; offset ``(N,)`` m."""
     xi = np.ascontiguousarray(xi, dtype=np.float64)
     n = xi.shape[0]
@@ -206,8 +207,8 @@ def _search_work(size, n_starts):
 
 @njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _region_fill(xs, a, b, beta_r, at_a, at_b, n_loop, n_bl):
-    """xs[:k] = :func:`sbopt.physics.span_model.beam._region_points` of one entry (n_loop uniform points
-    over [a, b] and n_bl across the boundary layer at a and/or b), sorted; returns k."""
+    """xs[:k] = :func:`sbopt.physics.span_model.beam._region_points` of one entry (n_loop uniform
+    points over [a, b] and n_bl across the boundary layer at a and/or b), sorted; returns k."""
     step = 1.0 / (n_loop - 1)
     for j in range(n_loop):
         xs[j] = a + (b - a) * (j * step if j < n_loop - 1 else 1.0)
@@ -235,8 +236,8 @@ def _region_fill(xs, a, b, beta_r, at_a, at_b, n_loop, n_bl):
 def _exact_segment(al, be, c, sh, a_s, b_s, a_a, b_a, off, work, n_starts, n_steps, n_bl,
                    rtol):
     """Exact max |w + off| over the inside of one segment of half length c (m), as
-    :func:`sbopt.physics.span_model.beam._exact_max_abs` does for one entry: the whole segment as one
-    region when short; else both end regions (two loops and the boundary layer) and the
+    :func:`sbopt.physics.span_model.beam._exact_max_abs` does for one entry: the whole segment as
+    one region when short; else both end regions (two loops and the boundary layer) and the
     middle, sampled only where the convex bounds at its ends do not certify it."""
     xs, aw, est, peak, xt, pick = work
     period = math.pi / al.real
@@ -276,9 +277,9 @@ def _exact_segment(al, be, c, sh, a_s, b_s, a_a, b_a, off, work, n_starts, n_ste
 @njit(cache=True, fastmath=_FAST, error_model=_NUMPY)
 def _exact_amplitude(lengths, b, al, be, sw, sf, best, work, n_starts, n_steps, n_bl, rtol):
     """The exact antinode amplitude (m) of the point :func:`_point` last solved (with the
-    amplitude; its lower bound is best), as :func:`sbopt.physics.span_model.beam.span_max_abs`: the exact
-    search runs on the segments whose upper bound (:func:`sbopt.physics.span_model.beam.segment_bound`)
-    exceeds the best lower bound."""
+    amplitude; its lower bound is best), as :func:`sbopt.physics.span_model.beam.span_max_abs`: the
+    exact search runs on the segments whose upper bound
+    (:func:`sbopt.physics.span_model.beam.segment_bound`) exceeds the best lower bound."""
     n_seg = lengths.shape[1]
     top = best
     for s in range(n_seg):
@@ -297,8 +298,8 @@ def _exact_amplitude(lengths, b, al, be, sw, sf, best, work, n_starts, n_steps, 
 def search_points(alpha, beta, c, shift, a_s, b_s, a_a, b_a, offset, lo, hi, xs, n_starts,
                   n_steps):
     """Max |w + offset| per entry over its sample points xs ``(N, K)`` (m from each segment's
-    centre, sorted, inside ``[lo, hi]``), as :func:`sbopt.physics.span_model.beam._search_array`: the
-    n_starts best sampled local maxima (by the vertex of the parabola through their samples)
+    centre, sorted, inside ``[lo, hi]``), as :func:`sbopt.physics.span_model.beam._search_array`:
+    the n_starts best sampled local maxima (by the vertex of the parabola through their samples)
     and the first and last two, each polished by up to n_steps safeguarded Newton steps on
     ``Re(conj(w) w') = 0`` (a start stops once its step falls below 1e-13 of the step cap,
     and a start picked twice runs once). Per-entry field coefficients ``(N,)``; m."""

@@ -1,11 +1,12 @@
-"""One frequency point of the exact span model, compiled: what :func:`sbopt.physics.span_model.batch.solve`
-and the fast amplitude bound of :func:`sbopt.physics.span_model.beam.segment_max_abs` do with
-whole arrays, for one layout at one frequency, with no temporaries. Each segment's exact dynamic
-stiffness (:func:`sbopt.physics.span_model.beam.stiffness_from_half`), the block tridiagonal
-elimination of the chain (:func:`sbopt.physics.span_model.batch.chain_solve`), the end curvatures
-and the antinode amplitude's lower bound and its candidates. The passes over grids
-(:mod:`.grid_pass`, :mod:`.fixed_point`, :mod:`.chain_roots`) inline these functions; numba
-compiles them (cached on disk after the first call).
+"""One frequency point of the exact span model, compiled: what
+:func:`sbopt.physics.span_model.batch.solve` and the fast amplitude bound of
+:func:`sbopt.physics.span_model.beam.segment_max_abs` do with whole arrays, for one layout at one
+frequency, with no temporaries. Each segment's exact dynamic stiffness
+(:func:`sbopt.physics.span_model.beam.stiffness_from_half`), the block tridiagonal elimination of
+the chain (:func:`sbopt.physics.span_model.batch.chain_solve`), the end curvatures and the antinode
+amplitude's lower bound and its candidates. The passes over grids (:mod:`.grid_pass`,
+:mod:`.fixed_point`, :mod:`.chain_roots`) inline these functions; numba compiles them (cached on
+disk after the first call).
 
 Scope: nodal loads (no distributed load). The array code stays the reference, and
 tests/physics/span_model/test_batch.py holds the two together (objectives to 1e-9).
@@ -22,7 +23,7 @@ from sbopt.physics.kernels.kernel_math import (_FAST, _NUMPY, _abs2, atan2, cexp
                                                sincos)
 from sbopt.physics.kernels.antinode_search import _search_work
 
-_INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52", "antinode_search.py": "2d3829922f495873"}
+_INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52", "antinode_search.py": "f4bd4d7aa7fe6cff"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/kernels/test_kernel_math.py fails
@@ -38,8 +39,8 @@ def _work(n_seg):
     x0 x1); per segment (scaled sin, cos, tanh(beta c), 1/ds, 1/da, exp(-2 beta c), then for
     the amplitude bound exp(i arg) of the larger of C+ and C-, b+, b-, 1 / (1 + exp(-2 beta
     c)), then the field coefficients a_s, b_s, a_a, b_a of
-    :func:`sbopt.physics.span_model.beam._coefficients`); per segment (the circular part's scaling shift,
-    its |C+|, |C-| scaled, the touching points' phase xi0 m); per touching point (its upper
+    :func:`sbopt.physics.span_model.beam._coefficients`); per segment (the circular part's scaling
+    shift, its |C+|, |C-| scaled, the touching points' phase xi0 m); per touching point (its upper
     bound, position, circular envelope, segment, side: 0 nearest the left end, 1 the
     right)."""
     return (np.empty((n_seg + 1, 12), np.complex128), np.empty((n_seg, 14), np.complex128),
@@ -66,7 +67,8 @@ def _wavenumber_pass(omega, eta, shift, tension, bending, mass, alpha, beta, ei)
 def wavenumber_pass(omega, loss_factor, mass_shift, tension_n, bending_stiffness_n_m2,
                     mass_per_length_kg_m):
     """alpha, beta (1/m) and the complex EI (N m^2) of the conductor, element by element
-    (:func:`sbopt.physics.span_model.batch.conductor_wavenumbers`): omega rad/s, loss_factor eta (on T
+    (:func:`sbopt.physics.span_model.batch.conductor_wavenumbers`): omega rad/s, loss_factor eta (on
+    T
     and EI) and mass_shift (N/m^2, complex, added to m omega^2), all of one shape."""
     w = np.ascontiguousarray(omega, dtype=np.float64)
     shape = w.shape
@@ -124,7 +126,8 @@ def _schur(a00, a01, a10, a11, u00, u01, u10, u11, q00, q01, q10, q11):
 @njit(cache=True, inline="always", fastmath=_FAST, error_model=_NUMPY)
 def _segment(al, be, ab, k2, eib, c):
     """One segment of half length c (m): its exact dynamic stiffness as the six distinct
-    entries (:func:`sbopt.physics.span_model.beam.stiffness_from_half`, ``distinct=True``) d00, p01, d11,
+    entries (:func:`sbopt.physics.span_model.beam.stiffness_from_half`, ``distinct=True``) d00, p01,
+    d11,
     o00, m01, o11, and its half quantities sin, cos (scaled by exp(-shift)), tanh(beta c),
     1/ds, 1/da, exp(-2 beta c), shift and the clamped-clamped product ds da."""
     zr, zi = al.real * c, al.imag * c

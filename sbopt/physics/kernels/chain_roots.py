@@ -14,7 +14,7 @@ from numba import njit
 from sbopt.physics.kernels.kernel_math import _FAST, _NUMPY, _abs2, _cabs, recip, sincos
 from sbopt.physics.kernels.chain_point import _held, _schur, _segment, _wavenumbers
 
-_INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52", "chain_point.py": "b81da2e8ae8ef26c"}
+_INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52", "chain_point.py": "e0cec4cc440ecac5"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/kernels/test_kernel_math.py fails
@@ -199,8 +199,8 @@ def _start_pass(n_mode, rows_b, rows_f, positions, nodes, blocks, omega, spacing
 
 def start_pass(n_mode, rows_b, rows_f, positions_m, damper_nodes, damper_blocks, omega,
                spacing, tension_n, bending_stiffness_n_m2, mass_per_length_kg_m):
-    """The coupled EBM's secant starts (:func:`sbopt.physics.wind.resonant_shapes.coupled_shapes`, the
-    same formula): bare pinned mode n_mode ``(R,)`` of layout rows_b at frequency column
+    """The coupled EBM's secant starts (:func:`sbopt.physics.wind.resonant_shapes.coupled_shapes`,
+    the same formula): bare pinned mode n_mode ``(R,)`` of layout rows_b at frequency column
     rows_f, its mass shift ``EI a^4 + T a^2 - m omega^2`` (N/m^2) moved by the dampers to
     first order, ``sum v^T D v / (L / 2)``, capped at half the spacing. positions_m ``(B,
     N)``; damper_nodes ``(B, nd)``; damper_blocks ``(B or 1, F, nd, 2, 2)``; omega ``(B or
@@ -227,8 +227,8 @@ def logdet_pass(lengths_m, omega, mass_shift, tension_n, bending_stiffness_n_m2,
                 mass_per_length_kg_m, damper_nodes, damper_blocks, support_stiffness):
     """The coupled EBM's characteristic function per row, ``(phase, log|.|)`` ``(M,)``: the
     determinant of the chain on its free dofs times every segment's clamped-clamped functions
-    and scaling (:func:`sbopt.physics.wind.resonant_shapes._characteristic`), undamped conductor with
-    the row's mass shift. lengths_m ``(M, S)``; omega ``(M,)`` rad/s; mass_shift ``(M,)``
+    and scaling (:func:`sbopt.physics.wind.resonant_shapes._characteristic`), undamped conductor
+    with the row's mass shift. lengths_m ``(M, S)``; omega ``(M,)`` rad/s; mass_shift ``(M,)``
     N/m^2 (complex); damper_nodes ``(M, nd)``; damper_blocks ``(M, nd, 2, 2)``;
     support_stiffness N m/rad."""
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
@@ -249,7 +249,8 @@ def newton_pass(lengths_m, omega, mu0, scale, cap, tension_n, bending_stiffness_
                 mass_per_length_kg_m, damper_nodes, damper_blocks, support_stiffness, rtol,
                 max_iterations):
     """The coupled EBM's secant iteration for the resonant mass shift, per row on its own
-    (:func:`sbopt.physics.wind.resonant_shapes._newton`, same steps): mu ``(M,)``, converged ``(M,)``
+    (:func:`sbopt.physics.wind.resonant_shapes._newton`, same steps): mu ``(M,)``, converged
+    ``(M,)``
     and the iterations per row. lengths_m ``(M, S)``; omega, mu0, scale, cap ``(M,)``."""
     lengths = np.ascontiguousarray(lengths_m, dtype=np.float64)
     m = lengths.shape[0]

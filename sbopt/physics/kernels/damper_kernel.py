@@ -1,9 +1,9 @@
 """Compiled clamp stiffness of a double-beam Stockbridge damper, frequency by frequency.
 
-What :meth:`sbopt.physics.span_model.dampers.DoubleBeamDamper.clamp_stiffness` does with whole arrays:
-each messenger arm's exact segment stiffness (the chain kernel's segment,
-:func:`sbopt.physics.kernels.chain_point._segment`, untensioned), its counterweight's mass and rotary
-inertia at the tip, the tip condensed out, the two arms summed in the clamp's frame, and the
+What :meth:`sbopt.physics.span_model.dampers.DoubleBeamDamper.clamp_stiffness` does with whole
+arrays: each messenger arm's exact segment stiffness (the chain kernel's segment,
+:func:`sbopt.physics.kernels.chain_point._segment`, untensioned), its counterweight's mass and
+rotary inertia at the tip, the tip condensed out, the two arms summed in the clamp's frame, and the
 clamp's own inertia. A 1000-frequency response on the 27 m span spent half its time in the
 array form (about 0.4 ms an arm). The array code stays the reference
 (tests/physics/kernels/test_damper_kernel.py holds the two together).
@@ -21,7 +21,7 @@ from sbopt.physics.kernels.kernel_math import _FAST, _NUMPY, csqrt, recip
 
 __all__ = ["clamp_stiffness_pass"]
 
-_INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52", "chain_point.py": "b81da2e8ae8ef26c"}
+_INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52", "chain_point.py": "e0cec4cc440ecac5"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/kernels/test_kernel_math.py fails until

@@ -18,8 +18,8 @@ from sbopt.physics.kernels.chain_point import (_damper_inputs, _pass_work, _poin
                                                _store, _touching_point, _wavenumbers, _work)
 
 _INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52",
-                    "antinode_search.py": "2d3829922f495873",
-                    "chain_point.py": "b81da2e8ae8ef26c"}
+                    "antinode_search.py": "f4bd4d7aa7fe6cff",
+                    "chain_point.py": "e0cec4cc440ecac5"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/kernels/test_kernel_math.py fails
@@ -220,9 +220,9 @@ def fixed_point_exact_pass(lengths_m, omega, tension_n, bending_stiffness_n_m2,
                            damper_nodes, damper_blocks, load, support_stiffness, tol, max_iter,
                            damper_variant=None):
     """:func:`fixed_point_pass` on the exact antinode amplitude (the largest |w(x)|, as
-    :func:`sbopt.physics.span_model.beam.span_max_abs`), at per-layout frequencies: each point iterates
-    on the cheap polished touching points (:func:`_touching_polished`) to |residual| <= tol,
-    then runs the exact search once at that solve; where the search finds nothing larger the
+    :func:`sbopt.physics.span_model.beam.span_max_abs`), at per-layout frequencies: each point
+    iterates on the cheap polished touching points (:func:`_touching_polished`) to |residual| <=
+    tol, then runs the exact search once at that solve; where the search finds nothing larger the
     point is done (the amplitude is then exact at the fixed point), else it goes on with an
     exact search at every step. omega ``(B or 1, P)`` rad/s; log_k ``(B or 1, P)``;
     log_zeta0 ``(B or 1, P)``; damper_blocks ``(B or 1, P, nd or V, 2, 2)`` (damper_variant

@@ -3,9 +3,9 @@ solves each point (:mod:`.chain_point`) and keeps the end curvatures, the nodal 
 antinode amplitude (its bound, or the exact search of :mod:`.antinode_search`). The placement
 evaluator's frequency grid is bound by this loop. Compiled by numba (cached on disk).
 
-Scope: nodal loads (no distributed load). The array code (:func:`sbopt.physics.span_model.batch.solve`)
-stays the reference; tests/physics/span_model/test_batch.py holds the two together (objectives
-to 1e-9).
+Scope: nodal loads (no distributed load). The array code
+(:func:`sbopt.physics.span_model.batch.solve`) stays the reference;
+tests/physics/span_model/test_batch.py holds the two together (objectives to 1e-9).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from sbopt.physics.kernels.antinode_search import _exact_amplitude
 from sbopt.physics.kernels.chain_point import _damper_inputs, _pass_work, _point, _store
 
 _INLINED_SOURCES = {"kernel_math.py": "c9be80809c78ed52",
-                    "antinode_search.py": "2d3829922f495873",
-                    "chain_point.py": "b81da2e8ae8ef26c"}
+                    "antinode_search.py": "f4bd4d7aa7fe6cff",
+                    "chain_point.py": "e0cec4cc440ecac5"}
 """sha256 (first 16 hex digits) of the files whose compiled functions or flags are inlined here.
 numba's disk cache checks only this file's own time stamp, so a change to one of them alone
 would leave stale machine code in the cache; tests/physics/kernels/test_kernel_math.py fails
@@ -72,8 +72,8 @@ def grid_pass(lengths_m, alpha, beta, ei, damper_nodes, damper_blocks, load,
     loops' envelope of every segment, ``|C+|, |C-|`` ``(B, F, S, 2)`` and the shift
     ``(B, F, S)`` of :class:`sbopt.physics.wind.ebm_coupled.LoopEnvelope` (else empty arrays).
     exact_columns: with the amplitude, the frequency columns whose amplitude is exact (the
-    largest |w(x)| over the span, as :func:`sbopt.physics.span_model.beam.span_max_abs`) instead of the
-    lower bound (default none). damper_variant ``(B or 1, nd)``: the index along
+    largest |w(x)| over the span, as :func:`sbopt.physics.span_model.beam.span_max_abs`) instead of
+    the lower bound (default none). damper_variant ``(B or 1, nd)``: the index along
     damper_blocks' third axis of each damper's block (default damper j's is block j), so a
     batch shares a few dampers' blocks ``(B or 1, F, V, 2, 2)`` without gathering them.
     """

@@ -1,8 +1,9 @@
 """Batched exact solution: many candidate layouts (B) at many frequencies (F) in one call.
 
-The single-span functions of :mod:`sbopt.physics.span_model.span` and :mod:`sbopt.physics.span_model.response` are the
-``B = 1`` case of :func:`assemble`. A batch shares the conductor, span length and tension and the
-number of nodes; node positions, damper nodes and damper clamp stiffnesses vary per candidate.
+The single-span functions of :mod:`sbopt.physics.span_model.span` and
+:mod:`sbopt.physics.span_model.response` are the ``B = 1`` case of :func:`assemble`. A batch shares
+the conductor, span length and tension and the number of nodes; node positions, damper nodes and
+damper clamp stiffnesses vary per candidate.
 
 Shapes: positions_m ``(B, N)`` ascending with ``0`` first and ``L`` last; damper_nodes ``(B, nd)``
 node indices; damper_blocks ``(B or 1, F, nd, 2, 2)`` condensed clamp stiffnesses; omega
@@ -20,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sbopt.physics.span_model.beam import (_half_quantities, full_from_distinct, segment_max_abs,
-                                segment_stiffness, span_max_abs, stiffness_from_half,
-                                wavenumbers)
+                                           segment_stiffness, span_max_abs, stiffness_from_half,
+                                           wavenumbers)
 from sbopt.physics.span_model.strain import loop_slope_rad
 from sbopt.physics.span_model.conductor import Conductor
 
@@ -30,7 +31,8 @@ __all__ = ["assemble", "segments", "chain_solve", "chain_logdet", "solve", "solv
 
 
 _COMPILED_WAVENUMBERS = True
-"""False: :func:`conductor_wavenumbers` on whole arrays (:func:`sbopt.physics.span_model.beam.wavenumbers`,
+"""False: :func:`conductor_wavenumbers` on whole arrays
+(:func:`sbopt.physics.span_model.beam.wavenumbers`,
 the reference, for tests)."""
 
 
@@ -315,8 +317,8 @@ class BatchSolution:
         """``(B, F)`` antinode amplitude y_max: the largest |w(x)| over the span, m.
 
         exact=False: a lower bound from the loops' touching points (see
-        :func:`sbopt.physics.span_model.beam.segment_max_abs`), for locating peaks on a grid. columns:
-        with exact, the frequency columns to make exact (default all); the others keep the
+        :func:`sbopt.physics.span_model.beam.segment_max_abs`), for locating peaks on a grid.
+        columns: with exact, the frequency columns to make exact (default all); the others keep the
         lower bound.
         """
         if not exact or (columns is not None and len(columns) == 0):
@@ -345,8 +347,8 @@ class BatchSolution:
 def segments(conductor: Conductor, tension_n: float, positions_m, omega, loss_factor,
              mass_shift=None):
     """The segments' six distinct stiffness entries, each ``(N-1, B, F)``
-    (:func:`sbopt.physics.span_model.beam.stiffness_from_half`), ``(alpha, beta, ei, lengths)`` and the
-    segments' ``_half_quantities`` ``(N-1, B, F)``."""
+    (:func:`sbopt.physics.span_model.beam.stiffness_from_half`), ``(alpha, beta, ei, lengths)``
+    and the segments' ``_half_quantities`` ``(N-1, B, F)``."""
     positions_m = np.asarray(positions_m, dtype=float)
     b, n = positions_m.shape
     f = np.shape(omega)[-1]

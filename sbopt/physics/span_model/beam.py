@@ -81,9 +81,9 @@ def stiffness_from_half(alpha, beta, bending_stiffness, half, distinct=False):
     """:func:`segment_stiffness` from the segment's precomputed ``_half_quantities``.
 
     distinct: return only the six distinct entries ``(d00, p01, d11, o00, m01, o11)``, each a
-    contiguous array (for whole-array elimination, :func:`sbopt.physics.span_model.batch.chain_solve`):
-    ``K = [[d00, -p01, o00, m01], [-p01, d11, -m01, o11], [o00, -m01, d00, p01],
-    [m01, o11, p01, d11]]`` (:func:`full_from_distinct`).
+    contiguous array (for whole-array elimination,
+    :func:`sbopt.physics.span_model.batch.chain_solve`): ``K = [[d00, -p01, o00, m01], [-p01, d11,
+    -m01, o11], [o00, -m01, d00, p01], [m01, o11, p01, d11]]`` (:func:`full_from_distinct`).
     """
     ei = np.asarray(bending_stiffness, dtype=complex)
     _, _, s, co, t, ds, da = half

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbopt.physics.span_model.beam import (clamped_clamped_count, segment_field, segment_square_integral,
-                                segment_stiffness, wavenumbers)
+from sbopt.physics.span_model.beam import (clamped_clamped_count, segment_field,
+                                           segment_square_integral, segment_stiffness, wavenumbers)
 
 __all__ = ["DamperArm", "DoubleBeamDamper", "LumpedDamper", "Damper", "turned_round"]
 

@@ -1,14 +1,14 @@
 """Modal superposition (thesis Eqs 3.50 and 4.62-4.69): a second, approximate forced solver.
 
-The exact modes of the undamped span (mass-normalised, :func:`sbopt.physics.span_model.modes.modes`) are
-superposed with one of two diagonal damping models:
+The exact modes of the undamped span (mass-normalised, :func:`sbopt.physics.span_model.modes.modes`)
+are superposed with one of two diagonal damping models:
 
 - ``"viscous"``: thesis Eq 4.68, ``q_r = F_r / (omega_r^2 - omega^2 + 2 i zeta omega_r omega)``;
 - ``"hysteretic"``: ``q_r = F_r / (omega_r^2 (1 + i eta) - omega^2)``, exact when every stiffness
   (conductor T and EI, messenger EmIm) carries the same loss factor eta.
 
-With truncation it converges to the direct solution (:mod:`sbopt.physics.span_model.response`) only for
-proportional damping; a damper with its own loss factor is non-proportional and diagonal modal
+With truncation it converges to the direct solution (:mod:`sbopt.physics.span_model.response`) only
+for proportional damping; a damper with its own loss factor is non-proportional and diagonal modal
 damping then misses the exact response (a median 14 % and up to 250 % on the 585 kcmil
 indoor case of thesis Section 3.3.2).
 """

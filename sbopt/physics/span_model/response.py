@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sbopt.physics.span_model import batch as _batch
-from sbopt.physics.span_model.beam import segment_field, segment_integral, segment_stiffness, span_max_abs
+from sbopt.physics.span_model.beam import (segment_field, segment_integral, segment_stiffness,
+                                           span_max_abs)
 from sbopt.physics.span_model.dampers import DoubleBeamDamper, LumpedDamper
 from sbopt.physics.span_model.damping import DampingLaw
 from sbopt.physics.span_model.modes import field_at
@@ -86,7 +87,8 @@ def _homogeneous(nodal, particular):
 
 
 def _antinode(span, lay, omega, eta, nodal, particular):
-    """Largest |w(x)| over the span (m), exact (:func:`sbopt.physics.span_model.beam.span_max_abs`)."""
+    """Largest |w(x)| over the span (m), exact
+    (:func:`sbopt.physics.span_model.beam.span_max_abs`)."""
     al, be, _ = _conductor_wavenumbers(span, omega, eta)
     d = _homogeneous(nodal, particular)
     return span_max_abs(lay.segment_lengths_m, al, be,
@@ -215,8 +217,8 @@ class HarmonicResponse:
     def suspension_strain(self, method: str = "outer-wire") -> np.ndarray:
         """``(F, 2)`` bending strain (zero-to-peak) at the suspension clamps at x = 0 and x = L.
 
-        method: one of :data:`sbopt.physics.span_model.strain.STRAIN_METHODS` (default "outer-wire": the
-        outer-layer wire with EI_min; "solid-beam" the idealised solid beam with the span's EI;
+        method: one of :data:`sbopt.physics.span_model.strain.STRAIN_METHODS` (default "outer-wire":
+        the outer-layer wire with EI_min; "solid-beam" the idealised solid beam with the span's EI;
         "fymax", "poffenberger-swart", "legacy-thesis").
         """
         al, _, _ = _conductor_wavenumbers(self.span, self.omega, self.loss_factor)
@@ -284,8 +286,8 @@ def harmonic_response(span: Span, frequency_hz, forces, damping: DampingLaw | No
     """Exact steady response to harmonic point forces at each frequency.
 
     frequency_hz: forcing frequencies, Hz (> 0). forces: PointForce / DistributedForce or a
-    sequence of them (all at the same frequency). damping: conductor damping law (default: the span's).
-    tolerance: relative change of zeta that ends the fixed-point iteration.
+    sequence of them (all at the same frequency). damping: conductor damping law (default: the
+    span's). tolerance: relative change of zeta that ends the fixed-point iteration.
     require_convergence: raise NonConvergenceError if any frequency did not converge.
     iteration (amplitude-dependent laws): "secant" (default; compiled, for point forces and a
     law that is a power law in amplitude, else "plain") or "plain", the plain iteration

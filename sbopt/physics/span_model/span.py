@@ -2,11 +2,11 @@
 
 The span is assembled by the exact dynamic stiffness method: nodes at the two suspension points,
 at every damper clamp and at every point-force position; exact tensioned-beam segments between
-them (:mod:`sbopt.physics.span_model.beam`); each damper's condensed clamp stiffness added at its node
-(:mod:`sbopt.physics.span_model.dampers`). Each node carries ``(w, theta)``; the supports decouple ``w``
-(a unit diagonal, so it adds no eigenvalue below zero) and either leave ``theta`` free (pinned),
-restrain it by a rotational spring k (N m/rad, added to its diagonal) or decouple it too
-(clamped, k = inf).
+them (:mod:`sbopt.physics.span_model.beam`); each damper's condensed clamp stiffness added at its
+node (:mod:`sbopt.physics.span_model.dampers`). Each node carries ``(w, theta)``; the supports
+decouple ``w`` (a unit diagonal, so it adds no eigenvalue below zero) and either leave ``theta``
+free (pinned), restrain it by a rotational spring k (N m/rad, added to its diagonal) or decouple it
+too (clamped, k = inf).
 """
 
 from __future__ import annotations

@@ -16,7 +16,8 @@ the antinode amplitude ``y_max`` (m, zero-to-peak). Methods (:data:`STRAIN_METHO
   ``eps_a = (d_a/2) theta sqrt(T/EI_min + 2 alpha^2)`` (``beta^2 - alpha^2 = T/EI`` exactly,
   ``alpha`` the span's wavenumber; ``sqrt(T/EI)`` alone is only its low-frequency limit);
 - ``poffenberger-swart``: ``sigma_a = K Y_b``, Y_b the PEAK-TO-PEAK bending amplitude 89 mm from
-  the last point of contact, ``K = E_a d_a p^2 / (4 (exp(-p x) - 1 + p x))``, ``p = sqrt(T/EI_min)``;
+  the last point of contact, ``K = E_a d_a p^2 / (4 (exp(-p x) - 1 + p x))``, ``p =
+  sqrt(T/EI_min)``;
 - ``fymax``: EPRI Orange Book eq 3.2-14, ``eps_a = pi d_a f y_max sqrt(m / EI_min)``;
 - ``solid-beam`` (alias ``boundary-layer``, its name before outer wires were modelled): the outer
   fibre of a solid beam of diameter D with the span's EI, ``(D/2) theta sqrt(T/EI + 2 alpha^2)``,
@@ -191,8 +192,8 @@ def clamp_strain(method, conductor, tension_n, frequency_hz, alpha, loop_slope=N
                  antinode_amplitude_m=None):
     """Suspension-clamp strain (zero-to-peak, dimensionless) by a named method.
 
-    conductor: :class:`sbopt.physics.span_model.conductor.Conductor`. tension_n: N. frequency_hz: Hz.
-    alpha: the span's wavenumber (1/m) at each frequency. loop_slope: free-loop slope (rad)
+    conductor: :class:`sbopt.physics.span_model.conductor.Conductor`. tension_n: N. frequency_hz:
+    Hz. alpha: the span's wavenumber (1/m) at each frequency. loop_slope: free-loop slope (rad)
     for outer-wire, poffenberger-swart and solid-beam; antinode_amplitude_m: y_max (m) for
     fymax and legacy-thesis. Arrays broadcast together.
     """

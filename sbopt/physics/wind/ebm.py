@@ -21,8 +21,9 @@ At a vibration frequency f the conductor vibrates in a standing wave of antinode
   shape's envelope, the full nonlinear balance.
 
 Strains follow from y0 (zero-to-peak): the suspension clamp by the chosen method of
-:mod:`sbopt.physics.span_model.strain` (default: the outer-layer wire with EI_min, from the free-loop slope),
-``f y_max`` (outer wire, EI_min), and the damper clamp as the solid-beam fibre (D/2) |w''|.
+:mod:`sbopt.physics.span_model.strain` (default: the outer-layer wire with EI_min, from the
+free-loop slope), ``f y_max`` (outer wire, EI_min), and the damper clamp as the solid-beam fibre
+(D/2) |w''|.
 """
 
 from __future__ import annotations

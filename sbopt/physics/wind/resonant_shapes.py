@@ -27,11 +27,11 @@ off the root.
 
 **The worst root.** Several roots lie within a mode spacing of a frequency's own resonance
 (the neighbouring modes, tuned by Re(mu)); the energy balance
-(:func:`sbopt.physics.wind.ebm_coupled.coupled_balance`) finds every root within :data:`ROOT_WINDOW` spacings (:func:`resonant_mass_shifts`: the nearest,
-then its neighbours from one spacing either side, and every bare mode within reach where none
-converged) and takes the one whose balance strains the clamp most, as classical practice takes
-the worst mode. The root set is tested against an independent scan, the complex modes of a
-finite-element model nearest zero.
+(:func:`sbopt.physics.wind.ebm_coupled.coupled_balance`) finds every root within :data:`ROOT_WINDOW`
+spacings (:func:`resonant_mass_shifts`: the nearest, then its neighbours from one spacing either
+side, and every bare mode within reach where none converged) and takes the one whose balance strains
+the clamp most, as classical practice takes the worst mode. The root set is tested against an
+independent scan, the complex modes of a finite-element model nearest zero.
 """
 
 from __future__ import annotations
@@ -317,13 +317,13 @@ def shapes_at(conductor, tension_n, positions_m, damper_nodes, damper_blocks, om
 def coupled_shapes(conductor, tension_n, positions_m, damper_nodes, damper_blocks, omega,
                    support_stiffness=0.0, rtol=1e-10, max_iterations=30, exact=True,
                    exact_columns=None, fields=True) -> CoupledShapes:
-    """Most nearly resonant exact shapes of a batch (shapes as in :mod:`sbopt.physics.span_model.batch`):
-    the root nearest the frequency's own resonance (the energy balance takes the worst of the
-    roots nearby: :func:`coupled_balance`).
+    """Most nearly resonant exact shapes of a batch (shapes as in
+    :mod:`sbopt.physics.span_model.batch`): the root nearest the frequency's own resonance (the
+    energy balance takes the worst of the roots nearby: :func:`coupled_balance`).
 
     omega: ``(B or 1, F)`` rad/s. rtol: convergence of mu relative to ``m omega^2``. exact,
-    exact_columns: as :meth:`sbopt.physics.span_model.batch.BatchSolution.antinode_amplitude`, for the
-    normalisation (a lower bound elsewhere: every physical result of the balance is
+    exact_columns: as :meth:`sbopt.physics.span_model.batch.BatchSolution.antinode_amplitude`, for
+    the normalisation (a lower bound elsewhere: every physical result of the balance is
     independent of it, only the reported antinode amplitude is not). fields=False: the shapes
     only need nodal values, end curvatures and the amplitude: the compiled grid pass solves
     for them (no segment matrices, so no curvature at inner nodes).

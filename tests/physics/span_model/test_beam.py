@@ -5,8 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from sbopt.physics.span_model.beam import (clamped_clamped_count, segment_field, segment_max_abs,
-                                segment_square_integral,
-                                segment_stiffness, wavenumbers)
+                                           segment_square_integral, segment_stiffness, wavenumbers)
 from tests.reference.fe_model import _kb, _kg, _me
 
 T, EI, M = 27840.0, 1602.0, 1.628  # Drake at 20 % RTS (thesis Table 2.1)

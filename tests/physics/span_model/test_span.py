@@ -59,7 +59,7 @@ def test_supports_by_name_and_number_with_their_words():
     import pytest
 
     from sbopt.physics.span_model.span import (support_kind, support_label, support_stiffness,
-                                    suspension_clamp_stiffness, with_supports)
+                                               suspension_clamp_stiffness, with_supports)
     from tests.conftest import DRAKE_UNSTRANDED
 
     ei_min, ei, t = DRAKE.min_bending_stiffness_n_m2, DRAKE.bending_stiffness_n_m2, 28000.0

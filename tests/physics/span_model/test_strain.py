@@ -11,10 +11,10 @@ from sbopt.physics.span_model.damping import ConstantDamping
 from sbopt.physics.span_model.modes import modes
 from sbopt.physics.span_model.response import PointForce, harmonic_response
 from sbopt.physics.span_model.span import Span
-from sbopt.physics.span_model.strain import (boundary_layer_curvature_per_m, clamp_strain, fymax_strain,
-                                  legacy_thesis_strain, loop_slope_rad, outer_wire_strain,
-                                  poffenberger_swart_amplitude_m, poffenberger_swart_strain,
-                                  solid_beam_strain)
+from sbopt.physics.span_model.strain import (boundary_layer_curvature_per_m, clamp_strain,
+                                             fymax_strain, legacy_thesis_strain, loop_slope_rad,
+                                             outer_wire_strain, poffenberger_swart_amplitude_m,
+                                             poffenberger_swart_strain, solid_beam_strain)
 from tests.conftest import DRAKE, DRAKE_STRANDED, DRAKE_UNSTRANDED
 
 D, M, EI = DRAKE.diameter_m, DRAKE.mass_per_length_kg_m, DRAKE.bending_stiffness_n_m2
@@ -178,8 +178,8 @@ def test_clamp_strain_dispatches_each_method_to_its_formula_by_hand():
     """Every named method (and the alias) reaches its own relation, written out here from the
     module docstring's definitions, with Drake's stranding (d_a 4.442 mm, EI_min 44.35 N m^2)
     at 27.84 kN, 20 Hz, theta = 2 mrad, y_max = 5 mm."""
-    from sbopt.physics.span_model.strain import (canonical_method, curvature_strain, describe_method,
-                                      needs_amplitude)
+    from sbopt.physics.span_model.strain import (canonical_method, curvature_strain,
+                                                 describe_method, needs_amplitude)
 
     c = DRAKE_STRANDED
     f, theta, y = 20.0, 2e-3, 5e-3

@@ -8,8 +8,8 @@ import pytest
 from scipy.optimize import brentq
 
 from sbopt.physics.span_model.tension import (GRAVITY_M_S2, change_of_state_tension, tb273_check,
-                                   tension_from_catenary_parameter, tension_from_percent_rts,
-                                   tension_statement)
+                                              tension_from_catenary_parameter,
+                                              tension_from_percent_rts, tension_statement)
 from tests.conftest import DRAKE
 
 # Drake with a final modulus, an area and an expansion coefficient (illustrative values)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sbopt.physics.wind.aeolian import (loop_length_string_m, loop_length_taut_beam_m,
-                                   strouhal_frequency_hz, wind_speed_m_s)
+                                        strouhal_frequency_hz, wind_speed_m_s)
 from sbopt.physics.span_model.conductor import bare_span_frequencies_hz
 from tests.conftest import DRAKE
 

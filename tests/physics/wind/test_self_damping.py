@@ -14,9 +14,10 @@ from scipy.optimize import brentq
 from sbopt.physics.span_model.damping import ConstantDamping, ThesisSelfDamping
 from sbopt.physics.span_model.response import PointForce, harmonic_response
 from sbopt.physics.wind.self_damping import (LAW_EXPONENTS, SelfDampingWarning, as_power_law,
-                                        check_plausible, convert_k, field_calibration, field_k,
-                                        implied_damping_ratio, power_law, self_damping_law,
-                                        thesis_power_law, warn_if_laboratory_law)
+                                             check_plausible, convert_k, field_calibration,
+                                             field_k, implied_damping_ratio, power_law,
+                                             self_damping_law, thesis_power_law,
+                                             warn_if_laboratory_law)
 from sbopt.physics.span_model.span import Span
 from tests.conftest import DRAKE
 

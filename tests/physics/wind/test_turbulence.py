@@ -8,7 +8,7 @@ import pytest
 
 from sbopt.physics.span_model.tension import TERRAIN_CATEGORIES
 from sbopt.physics.wind.turbulence import (EUROCODE_TERRAIN, TB273_TO_EUROCODE, TB273_TURBULENCE,
-                                      turbulence_from_terrain, turbulence_intensity)
+                                           turbulence_from_terrain, turbulence_intensity)
 from sbopt.physics.wind.wind_power import turbulence_reduction
 
 
