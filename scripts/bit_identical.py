@@ -40,7 +40,7 @@ RUNS = [
     "sbopt response problems/thesis-test-span-27840N.toml --points 40 --format csv",
     "sbopt response problems/thesis-test-span-34800N.toml --points 40 --format csv",
     "sbopt ebm problems/thesis-366m-two-dampers.toml --format csv",
-    "sbopt ebm problems/line-drake-base.toml --format csv --coupling coupled",
+    "sbopt ebm problems/thesis-test-span-34800N.toml --format csv --coupling coupled",
     "sbopt damper-test problems/thesis-test-span-27840N.toml --format csv",
     "sbopt optimise problems/thesis-test-span-placement.toml --out {out}/run",
     "sbopt optimise problems/thesis-test-span-robust.toml --out {out}/run",

@@ -386,10 +386,18 @@ def _lines(diff: str) -> tuple[list[str], list[str]]:
             [l[1:] for l in diff.splitlines() if l.startswith("+")])
 
 
+SPLIT = {"sbopt/physics/wind/ebm_coupled.py": ("sbopt/physics/wind/ebm_coupled.py",
+                                             "sbopt/physics/wind/resonant_shapes.py")}
+"""Modules split after a recorded run (issue 34 moved the coupled EBM's roots and shapes into
+resonant_shapes.py): a recorded survivor of the old module is judged by the entries of every
+module it became."""
+
+
 def _listed(table, module: str, minus, plus) -> str | None:
     """The reason of the first (module, original text, mutated text, why) entry that matches."""
+    modules = SPLIT.get(module, (module,))
     for mod, old, new, why in table:
-        if mod == module and any(old in l for l in minus) and any(new in l for l in plus):
+        if mod in modules and any(old in l for l in minus) and any(new in l for l in plus):
             return why
     return None
 
