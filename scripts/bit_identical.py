@@ -4,14 +4,16 @@ shipped problems (for a change that must not change behaviour, such as a move of
 Each run below is made twice in subprocesses, once with this tree's sbopt and once with REF's
 (exported by ``git archive``), from the repository root into separate folders. Compared:
 
-- every file a run writes: CSV, JSON, text and logs byte for byte, Parquet by its table
-  (``DataFrame.equals``: the same values bit for bit, NaN where NaN), xlsx by its sheets;
+- every file a run writes: text byte for byte, JSON by its values (floats by their hex form),
+  CSV, Parquet and xlsx by their tables (``DataFrame.equals``: the same values bit for bit, NaN
+  where NaN);
 - what the command prints.
 
-Left out, as they differ between any two runs: timings (``wall_seconds``, ``solver_seconds``,
-"in 0.8 s"), creation times, the code's location, the report's HTML and the sweep log (they
-carry those times), and the paths of test files cited in messages (the move renames them:
-``--rename OLD=NEW`` maps one before comparing).
+Left out, as they differ between any two runs: timings (``wall_seconds``, ``elapsed_s``,
+"in 0.8 s"), creation times, process ids, a case record's checksum (it covers those), the
+code's location, the report's HTML and the sweep log (they
+carry those times), the run folder's own path in what a command prints, and the paths of test
+files cited in messages (a move renames them: ``--rename OLD=NEW`` maps one before comparing).
 
 Usage: python scripts/bit_identical.py REF [--only TEXT] [--rename OLD=NEW ...]
 Exit status 0 when every run is identical.
@@ -53,9 +55,13 @@ RUNS = [
 ]
 
 VOLATILE_KEYS = {"created", "wall_seconds", "solver_seconds", "seconds", "elapsed_s", "base_dir",
-                 "started", "finished", "updated", "versions", "code"}
+                 "started", "finished", "updated", "versions", "code", "run_seconds",
+                 "worker_pid", "sha256"}
+"""Keys (and table columns) that differ between any two runs: times, process ids, the code's
+location, and a case record's checksum (it covers the record's time and process id)."""
 SKIPPED_FILES = {"report.html", "sweep.log"}
-SECONDS = re.compile(r"\d+(\.\d+)? ?s\b|\d+:\d\d(:\d\d)?")
+SECONDS = re.compile(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?(\+\d\d:\d\d|Z)?"
+                     r"|\d+(\.\d+)? ?s\b|\d+:\d\d(:\d\d)?")
 
 
 def _export(ref: str, into: Path) -> Path:
@@ -115,14 +121,27 @@ def _text(s: str, renames) -> str:
     return SECONDS.sub("<t>", s)
 
 
+def _table(df, renames):
+    """A table without its volatile columns, its text normalised, its rows in a fixed order (a
+    parallel sweep appends cases as they finish)."""
+    df = df.drop(columns=[c for c in df.columns if c in VOLATILE_KEYS])
+    df = df.map(lambda v: _text(v, renames) if isinstance(v, str) else v)
+    keys = [json.dumps(row, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
+            for row in df.itertuples(index=False)]
+    return df.iloc[sorted(range(len(keys)), key=keys.__getitem__)].reset_index(drop=True)
+
+
 def _same_file(a: Path, b: Path, renames) -> bool:
+    import pandas as pd
     if a.suffix == ".parquet":
-        import pandas as pd
-        return pd.read_parquet(a).equals(pd.read_parquet(b))
+        return _table(pd.read_parquet(a), renames).equals(_table(pd.read_parquet(b), renames))
+    if a.suffix == ".csv" and a.read_text(encoding="utf-8") != b.read_text(encoding="utf-8"):
+        read = lambda f: pd.read_csv(f, dtype=str, keep_default_na=False, comment=None)  # noqa: E731
+        return _table(read(a), renames).equals(_table(read(b), renames))
     if a.suffix == ".xlsx":
-        import pandas as pd
-        sa, sb = pd.read_excel(a, sheet_name=None), pd.read_excel(b, sheet_name=None)
-        return sa.keys() == sb.keys() and all(sa[k].equals(sb[k]) for k in sa)
+        sa, sb = (pd.read_excel(f, sheet_name=None, header=None, dtype=str) for f in (a, b))
+        return sa.keys() == sb.keys() and all(
+            _table(sa[k], renames).equals(_table(sb[k], renames)) for k in sa)
     if a.suffix == ".json":
         ja = json.loads(_text(a.read_text(encoding="utf-8"), renames))
         jb = json.loads(_text(b.read_text(encoding="utf-8"), renames))
@@ -136,7 +155,7 @@ def compare(cmd: str, this: Path, ref: Path, tmp: Path, renames) -> list[str]:
     outs = {}
     for label, code in (("this", this), ("ref", ref)):
         folder = tmp / label
-        outs[label] = (_run(cmd, code, folder), folder)
+        outs[label] = (_run(cmd, code, folder).replace(str(folder), "<out>"), folder)
     diffs = []
     (sa, fa), (sb, fb) = outs["this"], outs["ref"]
     try:
