@@ -558,7 +558,7 @@ def report(record: dict, goal: float, survivors: bool = True) -> int:
     note = f"; {record['note']}" if record.get("note") else ""
     print(f"# mutmut {record.get('mutmut', '?')}{at} ({record.get('date', '?')}"
           f"{note}), {record.get('jobs', '?')} mutants at once")
-    print(f"{'module':30s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'equivalent':>10s}"
+    print(f"{'module':40s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'equivalent':>10s}"
           f" {'no tests':>8s} {'score':>6s}")
     total_killed = total_judged = 0
     for r in results:
@@ -569,7 +569,7 @@ def report(record: dict, goal: float, survivors: bool = True) -> int:
         total_killed += t["killed"]
         total_judged += judged
         score = 100.0 * t["killed"] / judged if judged else float("nan")
-        print(f"{r['module']:30s} {t['mutants']:7d} {t['killed']:6d} {t['survived']:8d} "
+        print(f"{r['module']:40s} {t['mutants']:7d} {t['killed']:6d} {t['survived']:8d} "
               f"{t['accepted']:10d} {t['no tests']:8d} {score:5.1f}%"
               + (f"  (random sample of {r['sampled_from']})" if r.get("sampled_from") else ""))
     score = 100.0 * total_killed / total_judged if total_judged else float("nan")
